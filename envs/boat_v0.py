@@ -488,6 +488,25 @@ def _cell(x, y, n):
     return _interval(x, n) * n + _interval(y, n)
 
 
+# Half-width of the band around each interior cell edge where the decision loop computes the cell
+# exactly. ``_interval`` computes ``floor(v / 200 * n)``, whose rounding errors are below 1e-13 in
+# units of ``v`` for any ``n`` up to 1e6; outside the bands it cannot differ from the cell's index.
+_CELL_EDGE_BAND = 1e-9
+
+
+@njit(cache=True, inline="always")
+def _safe_interior(i, n):
+    """Open interval of coordinates that certainly fall in interval ``i`` of ``n`` (``_interval``).
+
+    The exact interval, less a band of ``_CELL_EDGE_BAND`` at each inner edge; the first and last
+    intervals are unbounded outwards, as ``_interval`` clips.
+    """
+    width = RIVER_SIZE / n
+    lo = i * width + _CELL_EDGE_BAND if i > 0 else -np.inf
+    hi = (i + 1) * width - _CELL_EDGE_BAND if i < n - 1 else np.inf
+    return lo, hi
+
+
 @njit(cache=True)
 def boat_cell(state, params):
     """The flat index of the grid cell holding the boat.
@@ -523,6 +542,8 @@ def _decision(state, U, params, trace):
     n = np.int64(params[P_N_CELLS])
     x, y, delta, big_omega, s, t = state[S_X], state[S_Y], state[S_DELTA], state[S_OMEGA], state[S_SPEED], state[S_T]
     cell0 = _cell(x, y, n)
+    x_lo, x_hi = _safe_interior(_interval(x, n), n)
+    y_lo, y_hi = _safe_interior(_interval(y, n), n)
     k = 0
     while True:
         x, y, delta, big_omega, s = _dynamics(x, y, delta, big_omega, s, U, p, s_d, s_max, inertia, f_c)
@@ -534,7 +555,11 @@ def _decision(state, U, params, trace):
         k += 1
         reward, terminated = _reward(x, y, quay_y, h_s, h_v, success, failure, y_edges_fail)
         truncated = not terminated and t >= max_steps
-        if terminated or truncated or not decide_on_cell or _cell(x, y, n) != cell0:
+        if terminated or truncated or not decide_on_cell:
+            break
+        # Inside the safe interior the cell is cell0 for certain; only near its edges is the cell
+        # computed (the exact test, by the same arithmetic as grid_index).
+        if not (x_lo < x < x_hi and y_lo < y < y_hi) and _cell(x, y, n) != cell0:
             break
     if truncated:
         reward = params[P_TIMEOUT_REWARD]

@@ -240,6 +240,51 @@ def test_decision_ends_exactly_when_cell_changes():
         assert term or trunc
 
 
+def _reference_decision(st, U, params):
+    """Sub-steps one by one, the cell computed after every one (the rule as the docstring states it)."""
+    n = int(params[boat_v0.P_N_CELLS])
+    c0 = _cell_of(st[S_X], st[S_Y], n)
+    k = 0
+    while True:
+        boat_substep(st, U, params)
+        k += 1
+        _, done = boat_reward(st[S_X], st[S_Y], params)
+        if done or st[S_T] >= params[P_MAX_STEPS] or _cell_of(st[S_X], st[S_Y], n) != c0:
+            return k
+
+
+@pytest.mark.parametrize("n_cells", [1, 3, 10, 7919])
+def test_decision_near_cell_edges(n_cells):
+    # The decision loop skips the cell computation away from the cell's edges. Boats that crawl
+    # (1e-12 to 1e-8 per sub-step, no current) from just before an edge land within that distance
+    # past it; together with boats at the usual speed, compare with the plain rule.
+    rng = np.random.default_rng(n_cells)
+    width = 200.0 / n_cells
+    trace = np.empty((3000, 2))
+    for trial in range(300):
+        crawl = trial % 2 == 0
+        speed = 10.0 ** rng.uniform(-12, -8) if crawl else rng.uniform(0.5, 2.5)
+        params = make_boat_params(n_cells=n_cells, s_d=speed, speed0=speed, f_c=0.0 if crawl else 1.25,
+                                  max_steps=3000)
+        edge = rng.integers(0, n_cells + 1) * width
+        offset = rng.uniform(-1.0, 1.0) * (500 * speed if crawl else 1e-6)
+        delta = rng.choice([0.0, 180.0, 90.0, -90.0]) if crawl else rng.uniform(-100, 100)
+        pos = [edge + offset, rng.uniform(0.0, 200.0)]
+        if delta in (90.0, -90.0) or (not crawl and rng.random() < 0.5):
+            pos.reverse()
+        x, y = np.clip(pos, 0.0, 200.0)
+        st = _state(x=x, y=y, delta=delta, s=speed)
+        U = float(np.clip(delta, -90.0, 90.0)) if crawl else rng.uniform(-90, 90)
+        for _ in range(5):
+            ref = st.copy()
+            k_ref = _reference_decision(ref, U, params)
+            r, term, trunc, k = boat_decision_step_traced(st, U, params, trace)
+            assert k == k_ref
+            np.testing.assert_array_equal(st, ref)
+            if term or trunc:
+                break
+
+
 def test_decision_one_substep_without_cell_rule():
     p = make_boat_params(decide_on_cell=False)
     a, b = _state(), _state()
