@@ -11,7 +11,7 @@ paper                          function
 =============================  ==========================================
 Eq. 1, SARSA target            :func:`sarsa_target`, :func:`td_update`
 Eq. 2, importance weights      :func:`importance_weight_update`
-Boltzmann distribution         :func:`boltzmann_weights`
+Boltzmann distribution         :func:`boltzmann_weights`, :func:`boltzmann_exponentials`
 Eq. 3, effective sample size   :func:`effective_sample_size`
 Sec. 3.3, systematic resample  :func:`systematic_resample`
 Eq. 5-6, uniform kernels       :func:`uniform_kernel_bounds`, :func:`kernel_move`
@@ -30,9 +30,12 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from .elementary import exp
+
 __all__ = [
     "sarsa_target",
     "td_update",
+    "boltzmann_exponentials",
     "boltzmann_weights",
     "importance_weight_update",
     "effective_sample_size",
@@ -63,6 +66,36 @@ def td_update(value, target, alpha):
 
 
 @njit(cache=True, inline="always")
+def boltzmann_exponentials(q, tau, out):
+    """Unnormalised Boltzmann weights ``e_i = exp((q_i - max_j q_j) / tau)``, each in ``[0, 1]``.
+
+    Parameters
+    ----------
+    q : ndarray of float64, shape (N,)
+        Action values.
+    tau : float
+        Temperature, ``tau > 0``.
+    out : ndarray of float64, shape (N,)
+        Written with the ``e_i`` (may not alias ``q``).
+
+    Notes
+    -----
+    Subtracting the maximum keeps every exponent ``<= 0``, so the result is finite for any finite
+    ``q`` and any ``tau > 0``, and the largest weight is exactly 1. The exponentials are
+    :func:`smc_marl.elementary.exp`, in a loop of their own that the compiler vectorises.
+    """
+    n = q.shape[0]
+    m = q[0]
+    for i in range(1, n):
+        if q[i] > m:
+            m = q[i]
+    inv_tau = 1.0 / tau
+    for i in range(n):
+        out[i] = exp((q[i] - m) * inv_tau)
+    return out
+
+
+@njit(cache=True, inline="always")
 def boltzmann_weights(q, tau, out):
     """Normalised Boltzmann (softmax) weights ``w_i = exp(q_i / tau) / sum_j exp(q_j / tau)``.
 
@@ -77,16 +110,11 @@ def boltzmann_weights(q, tau, out):
 
     Notes
     -----
-    The maximum of ``q`` is subtracted before exponentiating, so the result is finite for any
-    finite ``q`` and any ``tau > 0``.
+    :func:`boltzmann_exponentials` divided by their sum (in index order).
     """
-    m = q[0]
-    for i in range(1, q.shape[0]):
-        if q[i] > m:
-            m = q[i]
+    boltzmann_exponentials(q, tau, out)
     total = 0.0
     for i in range(q.shape[0]):
-        out[i] = np.exp((q[i] - m) / tau)
         total += out[i]
     for i in range(q.shape[0]):
         out[i] /= total
@@ -122,7 +150,7 @@ def importance_weight_update(weights, delta_q, tau):
     total = 0.0
     for i in range(n):
         if weights[i] > 0.0:
-            weights[i] = weights[i] * np.exp(delta_q[i] / tau - m)
+            weights[i] = weights[i] * exp(delta_q[i] / tau - m)
         total += weights[i]
     for i in range(n):
         weights[i] /= total
@@ -148,9 +176,13 @@ def cumulative_weights(weights, out):
     return out
 
 
+# Up to this many weights, select_by_weight counts instead of searching (the same index, see there).
+_COUNT_SELECT_MAX = 64
+
+
 @njit(cache=True, inline="always")
 def select_by_weight(cum_weights, u):
-    """Section 3.1: draw index ``i`` with probability ``w_i`` in O(log N).
+    """Section 3.1: draw index ``i`` with probability ``w_i``, in O(log N).
 
     Parameters
     ----------
@@ -162,10 +194,23 @@ def select_by_weight(cum_weights, u):
     Returns
     -------
     int
-        The smallest ``i`` with ``c_i > u c_N`` (binary search), never an index of zero weight.
+        The smallest ``i`` with ``c_i > u c_N`` (``N - 1`` if rounding leaves none), never an index
+        of zero weight.
+
+    Notes
+    -----
+    For ``N > 64`` a binary search (``O(log N)``, the paper's complexity). For smaller ``N`` the
+    index is the number of ``c_j <= u c_N`` (clipped to ``N - 1``): since the ``c_j`` never
+    decrease, that is the same index, and a count, which the compiler vectorises and which has no
+    branch to mispredict, is faster at these sizes than the search.
     """
     n = cum_weights.shape[0]
     target = u * cum_weights[n - 1]
+    if n <= _COUNT_SELECT_MAX:
+        count = 0
+        for j in range(n):
+            count += cum_weights[j] <= target
+        return min(count, n - 1)
     lo = 0
     hi = n - 1
     while lo < hi:

@@ -85,6 +85,22 @@ def test_select_by_weight_binary_search():
     assert select_by_weight(cum, 0.999999) == 3
 
 
+@pytest.mark.parametrize("n", [1, 2, 7, 40, 64, 65, 100, 257])
+def test_select_by_weight_is_the_first_cumulative_weight_above_target(n):
+    # Up to 64 weights it counts, above it searches; both must give searchsorted's index, with
+    # zero weights (repeated cumulative values) and the u -> 1 end included.
+    rng = np.random.default_rng(n)
+    for _ in range(200):
+        w = rng.random(n) * (rng.random(n) < 0.7)
+        if w.sum() == 0.0:
+            w[rng.integers(n)] = 1.0
+        cum = cumulative_weights(w, np.empty(n))
+        for u in np.concatenate([rng.random(20), [0.0, np.nextafter(1.0, 0.0)]]):
+            expected = min(int(np.searchsorted(cum, u * cum[-1], side="right")), n - 1)
+            got = select_by_weight(cum, u)
+            assert got == expected and w[got] > 0.0
+
+
 def test_selection_frequencies_match_weights():
     rng = np.random.default_rng(0)
     w = np.array([0.05, 0.15, 0.5, 0.3])

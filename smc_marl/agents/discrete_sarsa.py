@@ -6,7 +6,7 @@ import numpy as np
 from numba import njit
 
 from .._validation import check_int
-from ..kernels import boltzmann_weights, cumulative_weights, sarsa_target, select_by_weight, td_update
+from ..kernels import boltzmann_exponentials, cumulative_weights, sarsa_target, select_by_weight, td_update
 from ..schedules import decayed
 from ._tabular import TabularAgent, schedule_checks
 
@@ -27,8 +27,13 @@ def evenly_spaced_actions(low, high, n):
 
 @njit(cache=True, inline="always")
 def boltzmann_select(q, tau, u, scratch):
-    """Draw an index with Boltzmann probabilities ``exp(q_i / tau) / Z`` using one uniform ``u``."""
-    boltzmann_weights(q, tau, scratch)
+    """Draw an index with Boltzmann probabilities ``exp(q_i / tau) / Z`` using one uniform ``u``.
+
+    The running sums of the unnormalised weights (:func:`~smc_marl.kernels.boltzmann_exponentials`)
+    are searched for ``u`` times their total, which needs no division by ``Z``. ``scratch`` (shape
+    ``(N,)``) is overwritten.
+    """
+    boltzmann_exponentials(q, tau, scratch)
     cumulative_weights(scratch, scratch)
     return select_by_weight(scratch, u)
 
