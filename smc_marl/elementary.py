@@ -4,7 +4,7 @@ Every agent's Boltzmann weights (:mod:`smc_marl.kernels`) are a loop of exponent
 actions they were most of the cost of a SARSA step. The platform's ``exp`` is a call into its math
 library, which no compiler vectorises; :func:`exp` here is ordinary numba code compiled with
 ``inline="always"``, so that such a loop runs four (or eight) exponentials at a time. It is about
-2.3x faster per exponential in a loop (``python benchmarks/bench_exp.py``). Its results depend
+2.5x faster per exponential in a loop (``python benchmarks/bench_exp.py``). Its results depend
 only on IEEE-754 additions, multiplications and roundings, not on which ``libm`` the machine has,
 so the agents' numbers are the same on every platform.
 
@@ -16,10 +16,13 @@ Method
 ------
 The textbook construction: ``x = k ln 2 + r`` with ``k`` the nearest integer to ``x / ln 2``, the
 product ``k ln 2`` taken in two parts whose leading part has trailing zero bits, so that ``k`` times
-it is exact (Cody and Waite 1980); a Taylor polynomial of ``exp(r)`` on ``|r| <= ln(2) / 2`` with
-enough terms that its truncation error is below ``2**-57`` relative, in Horner form; a scaling by
-``2**k`` as two exact powers of two, so that a subnormal result is rounded once. The coefficients
-are ``1 / n!``, computed below.
+it is exact (Cody and Waite 1980); ``exp(r)`` on ``|r| <= ln(2) / 2`` by a polynomial of degree 11
+in Horner form; a scaling by ``2**k`` as two exact powers of two, so that a subnormal result is
+rounded once. The polynomial is the Chebyshev series of ``exp`` on ``[-0.35, 0.35]`` truncated
+after ``T_11``, whose coefficients are modified Bessel numbers ``I_n(0.35)``
+(:func:`chebyshev_exp_coefficients`, in exact rational arithmetic and rounded once): truncation
+error below ``5e-18`` relative, where the Taylor polynomial of the same degree would err by
+``6e-15`` (two more terms would be needed, 12% more time).
 
 We tried the same for ``sin`` and ``cos`` (the boat's dynamics): an inlined Taylor ``sincos`` was
 slower than the platform's two calls, whose short latency matters more in the boat's sequential
@@ -29,12 +32,13 @@ sub-steps, so the boat keeps ``math.sin`` and ``math.cos``.
 from __future__ import annotations
 
 import math
+from fractions import Fraction
 
 import numpy as np
 from numba import njit, types
 from numba.extending import intrinsic
 
-__all__ = ["exp"]
+__all__ = ["exp", "chebyshev_exp_coefficients"]
 
 
 @intrinsic
@@ -48,15 +52,55 @@ def _bits_as_float64(typingctx, bits):
     return sig, codegen
 
 
-def _inverse_factorial(n):
-    return 1.0 / math.factorial(n)
+def chebyshev_exp_coefficients(half_width, degree, series_terms=30):
+    """Monomial coefficients of ``exp``'s Chebyshev series on ``[-a, a]``, truncated after ``T_degree``.
+
+    Parameters
+    ----------
+    half_width : fractions.Fraction or int
+        ``a``, a rational number.
+    degree : int
+        Last Chebyshev polynomial kept.
+    series_terms : int, default 30
+        Terms of each Bessel series (for ``a < 1`` 30 are far beyond double precision).
+
+    Returns
+    -------
+    list of float
+        ``c_0 .. c_degree`` with ``p(r) = sum_j c_j r^j``, each computed exactly and rounded once.
+
+    Notes
+    -----
+    ``exp(a t) = I_0(a) + 2 sum_{n >= 1} I_n(a) T_n(t)`` on ``t`` in ``[-1, 1]``, with the modified
+    Bessel numbers ``I_n(a) = sum_m (a / 2)^(2m + n) / (m! (m + n)!)`` (Abramowitz and Stegun 9.6.10,
+    9.6.34). The dropped tail is below ``2 I_{degree + 1}(a) (1 + a)`` in absolute value.
+    """
+    a = Fraction(half_width)
+    half = a / 2
+
+    def bessel_i(n):
+        return sum(half ** (2 * m + n) / (math.factorial(m) * math.factorial(m + n)) for m in range(series_terms))
+
+    chebyshev = [[Fraction(1)], [Fraction(0), Fraction(1)]]  # monomial coefficients of T_0, T_1, ...
+    while len(chebyshev) <= degree:
+        t1, t0 = chebyshev[-1], chebyshev[-2]
+        t2 = [Fraction(0)] + [2 * c for c in t1]  # T_{n+1} = 2 t T_n - T_{n-1}
+        for j, c in enumerate(t0):
+            t2[j] -= c
+        chebyshev.append(t2)
+    in_t = [Fraction(0)] * (degree + 1)
+    for n in range(degree + 1):
+        b = bessel_i(n) * (1 if n == 0 else 2)
+        for j, c in enumerate(chebyshev[n]):
+            in_t[j] += b * c
+    return [float(c / a**j) for j, c in enumerate(in_t)]
 
 
-# x = k ln2 + r, |r| <= ln2 / 2; Taylor to r^13 (truncation < 0.35^14 / 14! = 4e-18 < 2**-57).
+# x = k ln2 + r, |r| <= ln2 / 2 < 0.35
 _LOG2E = 1.0 / math.log(2.0)
 _LN2_HI = 6.93147180369123816490e-01  # ln 2 to 32 bits (trailing zeros: k * _LN2_HI is exact)
 _LN2_LO = 1.90821492927058770002e-10  # ln 2 - _LN2_HI
-_E2, _E3, _E4, _E5, _E6, _E7, _E8, _E9, _E10, _E11, _E12, _E13 = (_inverse_factorial(n) for n in range(2, 14))
+_C0, _C1, _C2, _C3, _C4, _C5, _C6, _C7, _C8, _C9, _C10, _C11 = chebyshev_exp_coefficients(Fraction(7, 20), 11)
 _EXP_MIN = -746.0  # exp(-746) rounds to 0
 _EXP_MAX = 710.0  # exp(710) overflows
 
@@ -77,20 +121,18 @@ def exp(x):
     xc = min(max(x, _EXP_MIN), _EXP_MAX)
     k = math.floor(xc * _LOG2E + 0.5)
     r = (xc - k * _LN2_HI) - k * _LN2_LO
-    p = _E13
-    p = p * r + _E12
-    p = p * r + _E11
-    p = p * r + _E10
-    p = p * r + _E9
-    p = p * r + _E8
-    p = p * r + _E7
-    p = p * r + _E6
-    p = p * r + _E5
-    p = p * r + _E4
-    p = p * r + _E3
-    p = p * r + _E2
-    p = p * r + 1.0
-    p = p * r + 1.0
+    p = _C11
+    p = p * r + _C10
+    p = p * r + _C9
+    p = p * r + _C8
+    p = p * r + _C7
+    p = p * r + _C6
+    p = p * r + _C5
+    p = p * r + _C4
+    p = p * r + _C3
+    p = p * r + _C2
+    p = p * r + _C1
+    p = p * r + _C0
     # 2**k as two exact powers of two (each a normal number for |k| <= 1076), so that a result in
     # the subnormal range is rounded once, by the last multiplication.
     ki = np.int64(k)

@@ -6,17 +6,20 @@ and ``action_of`` functions and the env's own step functions. Only the episode l
 twice (here and in :mod:`smc_marl.training`); ``tests/test_engine.py`` checks that both give the
 same returns and the same final tables for the same seeds.
 
-An env offers itself to the engine as an :class:`EngineEnv`: three compiled functions over a
-float64 state array and its parameters.
+An env offers itself to the engine as an :class:`EngineEnv`: three compiled functions
+(``numba.njit``) over a float64 state array and its parameters.
 """
 
 from __future__ import annotations
 
+import types
+import warnings
 from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
 from gymnasium.utils import seeding
+import numba
 from numba import njit
 
 from .discretization import grid_index
@@ -59,29 +62,50 @@ class EngineEnv:
     name: str = "env"
 
 
-@njit(cache=True)
+# --------------------------------------------------------------------------------------------------
+# The compiled loop
+# --------------------------------------------------------------------------------------------------
+#
+# The loop is built once per (agent functions, env functions) and process, as a closure over them, so
+# that numba inlines them into it (a function passed as an argument would stay a call). Each is
+# recompiled from its own Python source (``py_func``): the same code as the PettingZoo/Gymnasium path
+# runs, compiled with two flags that change no result:
+#
+# * ``_nrt=False``: no reference counting. In the shared versions every array a function receives
+#   or slices costs two atomic operations (numba's runtime counts references to each array's
+#   memory); the engine's loop only reads and writes arrays that its caller keeps alive, so it needs
+#   none. That was a quarter of the time of an SMC step.
+# * ``error_model="numpy"``: a division by zero gives inf or NaN instead of raising. The agents and
+#   envs never divide by zero (temperatures and weight sums are positive, checked at construction),
+#   so this removes only the exception paths, which also hinder optimisation.
+#
+# If numba rejects the flags (a function that allocates arrays needs its runtime; a future numba may
+# rename ``_nrt``), the loop is built from the shared compiled functions instead: the same numbers,
+# more slowly. ``tests/test_engine.py`` checks both builds against the PettingZoo path.
+
+_FAST_FLAGS = dict(_nrt=False, error_model="numpy")
+_LOOPS = {}
+
+
 def _fill(rng, u):
     for k in range(u.shape[0]):
         u[k] = rng.random()
 
 
-# Not cached on disk: numba cannot pickle the index of a function whose arguments are other
-# compiled functions. It compiles once per (agent type, env) and process, in about a second.
-@njit
-def _run_loop(
-    select, update, greedy, action_of, tables, hp, counters, n_sel, n_upd,
+def _episodes(
+    select, update, greedy, action_of, grid_index_, fill,
+    tables, hp, counters, u_sel, u_upd,
     obs_low, obs_high, n_intervals,
     env_reset, env_step, env_observe, env_params, env_aux, state, obs,
     n_episodes, agent_rng, env_rng, learn, returns, lengths,
 ):  # fmt: skip
-    u_sel = np.empty(n_sel)
-    u_upd = np.empty(n_upd)
+    """The episode loop (Algorithm 1's order, as :class:`~smc_marl.agents._tabular.TabularAgent`)."""
     for ep in range(n_episodes):
         env_reset(state, env_params, env_aux, env_rng.random())
         env_observe(state, obs)
-        s = grid_index(obs, obs_low, obs_high, n_intervals)
+        s = grid_index_(obs, obs_low, obs_high, n_intervals)
         if learn:
-            _fill(agent_rng, u_sel)
+            fill(agent_rng, u_sel)
             i = select(tables, hp, counters[0], s, u_sel)
         else:
             i = greedy(tables, s)
@@ -98,10 +122,10 @@ def _run_loop(
                     s2 = s
                     i2 = i
                 else:
-                    s2 = grid_index(obs, obs_low, obs_high, n_intervals)
-                    _fill(agent_rng, u_sel)
+                    s2 = grid_index_(obs, obs_low, obs_high, n_intervals)
+                    fill(agent_rng, u_sel)
                     i2 = select(tables, hp, counters[0], s2, u_sel)
-                _fill(agent_rng, u_upd)
+                fill(agent_rng, u_upd)
                 i2 = update(tables, hp, counters[0], s, i, r, s2, i2, terminated, u_upd)
             if terminated or truncated:
                 if learn:
@@ -111,10 +135,75 @@ def _run_loop(
                 s = s2
                 i = i2
             else:
-                s = grid_index(obs, obs_low, obs_high, n_intervals)
+                s = grid_index_(obs, obs_low, obs_high, n_intervals)
                 i = greedy(tables, s)
         returns[ep] = total
         lengths[ep] = steps
+
+
+_FAST_COPIES = {}
+
+
+def _fast_copy(f):
+    """``f`` (a ``numba.njit`` function) compiled again from its source with ``_FAST_FLAGS``.
+
+    The copy is a new Python function with the same code under another name, so that numba caches
+    its compiled code on disk (next to ``f``'s module) apart from ``f``'s own.
+    """
+    copy = _FAST_COPIES.get(f)
+    if copy is None:
+        py = f.py_func
+        clone = types.FunctionType(py.__code__, py.__globals__, py.__name__ + "__fast", py.__defaults__, py.__closure__)
+        clone.__qualname__ = py.__qualname__ + "__fast"
+        clone.__module__ = py.__module__
+        clone.__doc__ = py.__doc__
+        copy = _FAST_COPIES[f] = njit(cache=py.__closure__ is None, **_FAST_FLAGS)(clone)
+    return copy
+
+
+def _build_loop(functions, fast):
+    flags = _FAST_FLAGS if fast else {}
+    select, update, greedy, action_of, env_reset, env_step, env_observe = (
+        map(_fast_copy, functions) if fast else functions
+    )
+    grid_index_ = njit(inline="always", **flags)(grid_index.py_func)
+    fill = njit(inline="always", **flags)(_fill)
+    episodes = njit(inline="always", **flags)(_episodes)
+
+    @njit(**flags)
+    def loop(
+        tables, hp, counters, u_sel, u_upd, obs_low, obs_high, n_intervals,
+        env_params, env_aux, state, obs, n_episodes, agent_rng, env_rng, learn, returns, lengths,
+    ):  # fmt: skip
+        episodes(
+            select, update, greedy, action_of, grid_index_, fill,
+            tables, hp, counters, u_sel, u_upd, obs_low, obs_high, n_intervals,
+            env_reset, env_step, env_observe, env_params, env_aux, state, obs,
+            n_episodes, agent_rng, env_rng, learn, returns, lengths,
+        )  # fmt: skip
+
+    return loop
+
+
+def _loop_for(functions, args, fast=True):
+    """The compiled loop for these functions, built (and compiled on ``args``) on first use."""
+    key = (functions, fast)
+    loop = _LOOPS.get(key)
+    if loop is None:
+        loop = _build_loop(functions, fast)
+        if fast:
+            try:
+                loop.compile(tuple(numba.typeof(a) for a in args))
+            except (numba.core.errors.NumbaError, KeyError) as exc:
+                warnings.warn(
+                    f"the engine runs its slower build for these functions (the fast one failed: "
+                    f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''})",
+                    RuntimeWarning,
+                    stacklevel=3,
+                )
+                return _loop_for(functions, args, fast=False)
+        _LOOPS[key] = loop
+    return loop
 
 
 def make_env_rng(seed):
@@ -123,7 +212,9 @@ def make_env_rng(seed):
     return rng
 
 
-def run(agent, env: EngineEnv, episodes, seed=None, *, learn=True, env_rng=None, progress=False, chunk=1000):
+def run(
+    agent, env: EngineEnv, episodes, seed=None, *, learn=True, env_rng=None, progress=False, chunk=1000, fast=True
+):
     """Run ``episodes`` whole episodes of ``agent`` on ``env`` in compiled code.
 
     Parameters
@@ -143,6 +234,9 @@ def run(agent, env: EngineEnv, episodes, seed=None, *, learn=True, env_rng=None,
         Continue an env generator from an earlier call instead of seeding a new one.
     progress : bool, default False
         Show a progress bar (the loop runs in chunks of ``chunk`` episodes).
+    fast : bool, default True
+        Compile the loop without reference counting (see the module's notes); False builds it from
+        the shared compiled functions. Both give the same numbers.
 
     Returns
     -------
@@ -167,16 +261,20 @@ def run(agent, env: EngineEnv, episodes, seed=None, *, learn=True, env_rng=None,
     state = np.zeros(env.state_size)
     obs = np.zeros(env.obs_dim)
     bar = tqdm(total=episodes, desc=f"{type(agent).__name__} on {env.name}", disable=not progress, leave=False)
+    u_sel = np.empty(agent.n_select_uniforms)
+    u_upd = np.empty(agent.n_update_uniforms)
+    functions = (
+        agent._select_fn, agent._update_fn, agent._greedy_fn, agent._action_fn, env.reset, env.step, env.observe
+    )
     done = 0
     while done < episodes:
         n = min(chunk, episodes - done)
-        _run_loop(
-            agent._select_fn, agent._update_fn, agent._greedy_fn, agent._action_fn,
-            agent._tables, agent._hp, agent.counters, agent.n_select_uniforms, agent.n_update_uniforms,
-            disc.low, disc.high, disc.n_intervals,
-            env.reset, env.step, env.observe, env.params, env.aux, state, obs,
-            n, agent.rng, env_rng, learn, returns[done:done + n], lengths[done:done + n],
+        args = (
+            agent._tables, agent._hp, agent.counters, u_sel, u_upd, disc.low, disc.high, disc.n_intervals,
+            env.params, env.aux, state, obs, n, agent.rng, env_rng, bool(learn),
+            returns[done:done + n], lengths[done:done + n],
         )  # fmt: skip
+        _loop_for(functions, args, fast=fast)(*args)
         done += n
         bar.update(n)
     bar.close()

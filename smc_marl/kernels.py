@@ -66,6 +66,33 @@ def td_update(value, target, alpha):
 
 
 @njit(cache=True, inline="always")
+def _maximum(q):
+    """The largest element of ``q`` (shape ``(N,)``, ``N >= 1``, no NaN), in four running maxima.
+
+    The maximum is the same in any order; four independent comparisons per round keep the
+    processor busy where one running maximum would wait for each comparison in turn.
+    """
+    n = q.shape[0]
+    m0 = m1 = m2 = m3 = q[0]
+    i = 1
+    while i + 3 < n:
+        if q[i] > m0:
+            m0 = q[i]
+        if q[i + 1] > m1:
+            m1 = q[i + 1]
+        if q[i + 2] > m2:
+            m2 = q[i + 2]
+        if q[i + 3] > m3:
+            m3 = q[i + 3]
+        i += 4
+    while i < n:
+        if q[i] > m0:
+            m0 = q[i]
+        i += 1
+    return max(max(m0, m1), max(m2, m3))
+
+
+@njit(cache=True, inline="always")
 def boltzmann_exponentials(q, tau, out):
     """Unnormalised Boltzmann weights ``e_i = exp((q_i - max_j q_j) / tau)``, each in ``[0, 1]``.
 
@@ -85,10 +112,7 @@ def boltzmann_exponentials(q, tau, out):
     :func:`smc_marl.elementary.exp`, in a loop of their own that the compiler vectorises.
     """
     n = q.shape[0]
-    m = q[0]
-    for i in range(1, n):
-        if q[i] > m:
-            m = q[i]
+    m = _maximum(q)
     inv_tau = 1.0 / tau
     for i in range(n):
         out[i] = exp((q[i] - m) * inv_tau)

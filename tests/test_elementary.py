@@ -1,5 +1,6 @@
 """smc_marl.elementary: exp against numpy's and its split constant against ln 2."""
 
+import math
 import platform
 import re
 from fractions import Fraction
@@ -71,3 +72,17 @@ def test_exp_loop_is_vectorised():
     # vectorising exp shows here (packed multiplications, "mulpd", instead of scalar "mulsd").
     asm = _exp_array.inspect_asm(_exp_array.signatures[0])
     assert re.search(r"\bv?mulpd\b", asm)
+
+
+def test_chebyshev_coefficients():
+    c = elementary.chebyshev_exp_coefficients(Fraction(7, 20), 11)
+    # the series of exp: close to 1 / j!, exactly 1 for the first two after rounding
+    assert c[0] == 1.0 and c[1] == 1.0
+    np.testing.assert_allclose(c[:8], [1 / math.factorial(j) for j in range(8)], rtol=1e-8)
+    # the polynomial matches exp on [-0.35, 0.35] to within the truncation bound (plus rounding)
+    r = np.linspace(-0.35, 0.35, 2001)
+    p = np.polynomial.polynomial.polyval(r, c)
+    assert np.max(np.abs(p - np.exp(r)) / np.exp(r)) < 1e-15
+    # degree 1 on [-1, 1] by hand: I0(1) + 2 I1(1) t; I0(1) = 1.2660658777520082, I1(1) = 0.5651591039924851
+    c1 = elementary.chebyshev_exp_coefficients(1, 1)
+    assert c1 == pytest.approx([1.2660658777520082, 2 * 0.5651591039924851], rel=1e-15)

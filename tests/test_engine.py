@@ -1,8 +1,11 @@
 """The compiled engine gives the same run as the PettingZoo and Gymnasium paths, for every agent."""
 
+import dataclasses
+
 import gymnasium as gym
 import numpy as np
 import pytest
+from numba import njit
 
 import envs  # noqa: F401  (registers smc_marl/Boat-v0)
 from envs import boat_v0
@@ -33,17 +36,20 @@ def _same_agents(a, b):
 
 @pytest.mark.parametrize("cls, kw", AGENTS, ids=IDS)
 @pytest.mark.parametrize("env_kw", [None, dict(decide_on_cell=False, max_steps=300)], ids=["cell", "every-step"])
-def test_engine_equals_pettingzoo_path(cls, kw, env_kw):
+@pytest.mark.parametrize("fast", [True, False], ids=["fast", "shared"])
+def test_engine_equals_pettingzoo_path(cls, kw, env_kw, fast):
+    # both builds of the engine's loop: without reference counting (the default) and from the
+    # shared compiled functions
     env, a1 = _make(cls, kw, seed=11, env_kw=env_kw)
     _, a2 = _make(cls, kw, seed=11)
     h = train(env, {"boat_0": a1}, 150, seed=4)
-    r, lengths = run(a2, boat_v0.engine_env(**(env_kw or {})), 150, seed=4)
+    r, lengths = run(a2, boat_v0.engine_env(**(env_kw or {})), 150, seed=4, fast=fast)
     np.testing.assert_array_equal(h.returns["boat_0"], r)
     np.testing.assert_array_equal(h.lengths, lengths)
     _same_agents(a1, a2)
     # greedy evaluation too, and it leaves the agent untouched
     he = evaluate(env, {"boat_0": a1}, 20, seed=9)
-    re_, le = run(a2, boat_v0.engine_env(**(env_kw or {})), 20, seed=9, learn=False)
+    re_, le = run(a2, boat_v0.engine_env(**(env_kw or {})), 20, seed=9, learn=False, fast=fast)
     np.testing.assert_array_equal(he.returns["boat_0"], re_)
     np.testing.assert_array_equal(he.lengths, le)
     _same_agents(a1, a2)
@@ -65,6 +71,27 @@ def test_engine_in_chunks_equals_one_call():
     _, a2 = _make(SMCLearner, dict(n_samples=5), seed=2)
     r1, _ = run(a1, boat_v0.engine_env(), 250, seed=1, chunk=1000)
     r2, _ = run(a2, boat_v0.engine_env(), 250, seed=1, chunk=7)
+    np.testing.assert_array_equal(r1, r2)
+    _same_agents(a1, a2)
+
+
+def test_engine_falls_back_for_functions_that_allocate():
+    # An env function that allocates needs numba's runtime: the engine warns and runs the shared
+    # build, with the same numbers.
+    @njit
+    def observe_with_copy(state, obs):
+        tmp = np.zeros(2)
+        tmp[0] = state[boat_v0.S_X]
+        tmp[1] = state[boat_v0.S_Y]
+        obs[:] = tmp
+
+    plain = boat_v0.engine_env()
+    allocating = dataclasses.replace(plain, observe=observe_with_copy)
+    _, a1 = _make(DiscreteSarsa, dict(n_actions=5), seed=2)
+    _, a2 = _make(DiscreteSarsa, dict(n_actions=5), seed=2)
+    r1, _ = run(a1, plain, 30, seed=3)
+    with pytest.warns(RuntimeWarning, match="slower build"):
+        r2, _ = run(a2, allocating, 30, seed=3)
     np.testing.assert_array_equal(r1, r2)
     _same_agents(a1, a2)
 

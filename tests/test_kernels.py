@@ -10,6 +10,7 @@ from hypothesis.extra.numpy import arrays
 
 from smc_marl.kernels import (
     boltzmann_weights,
+    boltzmann_exponentials,
     cumulative_weights,
     effective_sample_size,
     importance_weight_update,
@@ -83,6 +84,16 @@ def test_select_by_weight_binary_search():
     assert select_by_weight(cum, 0.69) == 2
     assert select_by_weight(cum, 0.7) == 3
     assert select_by_weight(cum, 0.999999) == 3
+
+
+def test_boltzmann_exponentials_against_numpy():
+    rng = np.random.default_rng(3)
+    for n in range(1, 45):  # every remainder of the four-way maximum
+        q = rng.normal(0.0, 5.0, n)
+        e = boltzmann_exponentials(q, 0.7, np.empty(n))
+        assert e.max() == 1.0 and e.argmax() == q.argmax()
+        # (q - m) * (1 / tau) rounds the argument x once more: a relative error of |x| ulps
+        np.testing.assert_allclose(e, np.exp((q - q.max()) / 0.7), rtol=64 * 2.0**-52)
 
 
 @pytest.mark.parametrize("n", [1, 2, 7, 40, 64, 65, 100, 257])

@@ -108,7 +108,12 @@ def _cq_update(tables, hp, n_trials, s, i, reward, s2, i2, terminal, u):
     q, actions, contrib = tables
     n = q.shape[1]
     alpha = decayed(hp[_ALPHA0], hp[_ALPHA_DECAY], n_trials)
-    next_value = 0.0 if terminal else np.max(q[s2])
+    next_value = 0.0
+    if not terminal:  # max_a Q(s_{t+1}, a)
+        next_value = q[s2, 0]
+        for k in range(1, n):
+            if q[s2, k] > next_value:
+                next_value = q[s2, k]
     target = sarsa_target(reward, hp[_GAMMA], next_value, terminal)
     # the contributions of the executed action, recomputed from Q(s, .) as it was at act time
     neighbour_contributions(q[s], i, contrib)
