@@ -6,7 +6,10 @@ The three paths run the same agents on the same dynamics and give the same numbe
 * **PettingZoo**: ``smc_marl.train`` on ``envs.boat_v0.parallel_env()`` (a Python loop, one
   ``env.step`` and one ``agent.learn`` per decision);
 * **Gymnasium**: ``smc_marl.training.train_gym`` on ``gymnasium.make("smc_marl/Boat-v0")``;
-* **engine**: ``smc_marl.engine.run`` on ``envs.boat_v0.engine_env()`` (the whole loop compiled).
+* **engine**: ``smc_marl.engine.run`` on ``envs.boat_v0.engine_env()`` (the whole loop compiled);
+  for the two agents with speed goals also **engine/shared**, ``run(..., fast=False)``: the loop
+  built from the shared compiled functions, with numba's reference counting, to show what the
+  default build gains (the ratio is printed under "Goals").
 
 Steps are counted two ways. A *decision* is one ``env.step`` (one action of the agent); by default
 the boat holds its direction until its grid cell changes, about 10 simulation *sub-steps* per
@@ -137,15 +140,25 @@ def run_engine(cls, kw, env_kw, episodes, seed=ENV_SEED, agent_seed=AGENT_SEED):
     return _timed(lambda: int(run(agent, engine_env, episodes, seed=seed)[1].sum()))
 
 
+def run_engine_shared(cls, kw, env_kw, episodes):
+    """The engine's other build (``fast=False``: the shared compiled functions, reference counted)."""
+    engine_env = boat_v0.engine_env(**env_kw)
+    env = boat_v0.parallel_env(**env_kw)
+    agent = cls(env.observation_space("boat_0"), env.action_space("boat_0"), seed=AGENT_SEED, **kw)
+    return _timed(lambda: int(run(agent, engine_env, episodes, seed=ENV_SEED, fast=False)[1].sum()))
+
+
 PATHS = {"PettingZoo": run_pettingzoo, "Gymnasium": run_gymnasium, "engine": run_engine}
+SHARED = "engine/shared"  # measured for the agents with goals only, to show what fast=True gains
+PATHS_ALL = {**PATHS, SHARED: run_engine_shared}
 
 
 def measure(path, cls, kw, env_kw, episodes, repeats):
     """Warm up, then ``repeats`` timed runs: (decisions per run, wall times, cpu times)."""
-    PATHS[path](cls, kw, env_kw, min(episodes, 20))  # compiles (and fills the numba caches)
+    PATHS_ALL[path](cls, kw, env_kw, min(episodes, 20))  # compiles (and fills the numba caches)
     decisions, walls, cpus = None, [], []
     for _ in range(repeats):
-        d, wall, cpu = PATHS[path](cls, kw, env_kw, episodes)
+        d, wall, cpu = PATHS_ALL[path](cls, kw, env_kw, episodes)
         if decisions is not None and d != decisions:
             raise RuntimeError(f"{path}: repeats made different numbers of decisions ({d} != {decisions})")
         decisions = d
@@ -173,7 +186,7 @@ def _rates(count, walls):
 
 
 HEADER = (
-    f"{'agent':<12} {'path':<11} {'episodes':>8} {'decisions/s (min-max)':>28} "
+    f"{'agent':<12} {'path':<13} {'episodes':>8} {'decisions/s (min-max)':>28} "
     f"{'sub-steps/s (min-max)':>28} {'sub/dec':>7} {'dec/cpu-s':>10} {'cpu%':>5}  goal (decisions/s)"
 )
 
@@ -195,7 +208,7 @@ def print_row(name, path, episodes, decisions, substeps, walls, cpus):
     goal = _goal(name, path)
     goal_text = f"  {_rate(goal)}: {100 * med / goal:.0f}% ({100 * per_cpu / goal:.0f}% per cpu-s)" if goal else ""
     print(
-        f"{name:<12} {path:<11} {episodes:>8} {dec:>28} {sub:>28} {substeps / decisions:>7.2f} "
+        f"{name:<12} {path:<13} {episodes:>8} {dec:>28} {sub:>28} {substeps / decisions:>7.2f} "
         f"{_rate(per_cpu):>10} {cpu:>5.0f}{goal_text}",
         flush=True,
     )
@@ -208,8 +221,8 @@ def block(title, agents, paths, env_kw, episodes, repeats):
     medians = {}
     for name, cls, kw in agents:
         counted = {}
-        for path in paths:
-            n = episodes[path]
+        for path in paths + ([SHARED] if name in GOAL_ENGINE and "engine" in paths else []):
+            n = episodes["engine" if path == SHARED else path]
             if n not in counted:
                 counted[n] = count_steps(cls, kw, env_kw, n)
             decisions, substeps = counted[n]
@@ -336,6 +349,11 @@ def print_goals(cell, every, parallel):
     pz = [(name, v) for (name, path), v in cell.items() if path == "PettingZoo"]
     worst = min(pz, key=lambda t: t[1][0])
     print(f"  PettingZoo path, slowest agent ({worst[0]}), decide_on_cell=True: {_verdict(worst[1], GOAL_PZ)}")
+    for table, mode in ((cell, "decide_on_cell=True"), (every, "decide_on_cell=False")):
+        for name in GOAL_ENGINE:
+            if (name, SHARED) in table:
+                gain = table[name, "engine"][0] / table[name, SHARED][0]
+                print(f"  engine, {name}, {mode}: fast build {gain:.2f}x the shared build (same run)")
     for name, (_, agg, ratio) in parallel.items():
         print(f"  engine, {name}, 2 processes: {_rate(agg)} decisions/s aggregate, {ratio:.2f}x one process")
     print(
