@@ -3,13 +3,13 @@
 Every agent's Boltzmann weights (:mod:`smc_marl.kernels`) are a loop of exponentials; with 40
 actions they were most of the cost of a SARSA step. The platform's ``exp`` is a call into its math
 library, which no compiler vectorises; :func:`exp` here is ordinary numba code compiled with
-``inline="always"``, so that such a loop runs four (or eight) exponentials at a time. It is about
-2.5x faster per exponential in a loop (``python benchmarks/bench_exp.py``). Its results depend
+``inline="always"``, so that such a loop runs four (or eight) exponentials at a time: 2.2x to 3.5x
+faster than the platform's in loops of 10 to 4096 (``python benchmarks/bench_exp.py``). Its results depend
 only on IEEE-754 additions, multiplications and roundings, not on which ``libm`` the machine has,
 so the agents' numbers are the same on every platform.
 
 Accuracy, checked against numpy's ``exp`` in ``tests/test_elementary.py``: within one unit in the
-last place (ulp) on all of float64 (exactly equal for about 88% of arguments), 0 below ``-745.2``,
+last place (ulp) on all of float64 (exactly equal for about 91% of arguments), 0 below ``-745.2``,
 inf above ``709.79``, NaN for NaN.
 
 Method
@@ -17,7 +17,8 @@ Method
 The textbook construction: ``x = k ln 2 + r`` with ``k`` the nearest integer to ``x / ln 2``, the
 product ``k ln 2`` taken in two parts whose leading part has trailing zero bits, so that ``k`` times
 it is exact (Cody and Waite 1980); ``exp(r)`` on ``|r| <= ln(2) / 2`` by a polynomial of degree 11
-in Horner form; a scaling by ``2**k`` as two exact powers of two, so that a subnormal result is
+in Horner form with fused multiply-adds (:func:`fma`: one rounding per step, exactly specified by
+IEEE-754, so still the same result on every platform); a scaling by ``2**k`` as two exact powers of two, so that a subnormal result is
 rounded once. The polynomial is the Chebyshev series of ``exp`` on ``[-0.35, 0.35]`` truncated
 after ``T_11``, whose coefficients are modified Bessel numbers ``I_n(0.35)``
 (:func:`chebyshev_exp_coefficients`, in exact rational arithmetic and rounded once): truncation
@@ -35,10 +36,29 @@ import math
 from fractions import Fraction
 
 import numpy as np
+from llvmlite import ir
 from numba import njit, types
+from numba.core import cgutils
 from numba.extending import intrinsic
 
-__all__ = ["exp", "chebyshev_exp_coefficients"]
+__all__ = ["exp", "fma", "chebyshev_exp_coefficients"]
+
+
+@intrinsic
+def fma(typingctx, a, b, c):
+    """``a * b + c`` with a single rounding (IEEE-754 fused multiply-add), for float64 arguments.
+
+    One instruction on every x86-64 processor since 2013 and on every 64-bit ARM one; elsewhere the
+    math library's ``fma``, slower but with the same, exactly specified result.
+    """
+    sig = types.float64(types.float64, types.float64, types.float64)
+
+    def codegen(context, builder, signature, args):
+        double = ir.DoubleType()
+        fn = cgutils.get_or_insert_function(builder.module, ir.FunctionType(double, [double] * 3), "llvm.fma.f64")
+        return builder.call(fn, args)
+
+    return sig, codegen
 
 
 @intrinsic
@@ -121,18 +141,17 @@ def exp(x):
     xc = min(max(x, _EXP_MIN), _EXP_MAX)
     k = math.floor(xc * _LOG2E + 0.5)
     r = (xc - k * _LN2_HI) - k * _LN2_LO
-    p = _C11
-    p = p * r + _C10
-    p = p * r + _C9
-    p = p * r + _C8
-    p = p * r + _C7
-    p = p * r + _C6
-    p = p * r + _C5
-    p = p * r + _C4
-    p = p * r + _C3
-    p = p * r + _C2
-    p = p * r + _C1
-    p = p * r + _C0
+    p = fma(_C11, r, _C10)
+    p = fma(p, r, _C9)
+    p = fma(p, r, _C8)
+    p = fma(p, r, _C7)
+    p = fma(p, r, _C6)
+    p = fma(p, r, _C5)
+    p = fma(p, r, _C4)
+    p = fma(p, r, _C3)
+    p = fma(p, r, _C2)
+    p = fma(p, r, _C1)
+    p = fma(p, r, _C0)
     # 2**k as two exact powers of two (each a normal number for |k| <= 1076), so that a result in
     # the subnormal range is rounded once, by the last multiplication.
     ki = np.int64(k)

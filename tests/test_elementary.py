@@ -86,3 +86,19 @@ def test_chebyshev_coefficients():
     # degree 1 on [-1, 1] by hand: I0(1) + 2 I1(1) t; I0(1) = 1.2660658777520082, I1(1) = 0.5651591039924851
     c1 = elementary.chebyshev_exp_coefficients(1, 1)
     assert c1 == pytest.approx([1.2660658777520082, 2 * 0.5651591039924851], rel=1e-15)
+
+
+@njit
+def _fma(a, b, c):
+    return elementary.fma(a, b, c)
+
+
+def test_fma_rounds_once():
+    # (1 + 2^-30)^2 - 1 = 2^-29 + 2^-60: the separate product rounds the 2^-60 away, fma keeps it
+    a = 1.0 + 2.0**-30
+    assert _fma(a, a, -1.0) == 2.0**-29 + 2.0**-60
+    assert a * a - 1.0 == 2.0**-29
+    rng = np.random.default_rng(5)
+    x, y, z = rng.normal(size=(3, 1000))
+    exact = [float(Fraction(p) * Fraction(q) + Fraction(r)) for p, q, r in zip(x, y, z)]
+    assert [_fma(p, q, r) for p, q, r in zip(x, y, z)] == exact
