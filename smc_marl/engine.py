@@ -1,8 +1,9 @@
 """The compiled engine: whole learning runs of one agent on one env, in a numba loop.
 
-The engine runs the *same* agent object and the *same* compiled functions as the
-PettingZoo/Gymnasium path (:func:`smc_marl.train`): the agent's ``select``, ``update``, ``greedy``
-and ``action_of`` functions and the env's own step functions. Only the episode loop is written
+The engine runs the *same* agent object and the *same* functions as the PettingZoo/Gymnasium path
+(:func:`smc_marl.train`): the agent's ``select``, ``update``, ``greedy`` and ``action_of`` and the
+env's own step functions, by default compiled once more from their source with flags that change
+no result and make them faster (see "The compiled loop" below). Only the episode loop is written
 twice (here and in :mod:`smc_marl.training`); ``tests/test_engine.py`` checks that both give the
 same returns and the same final tables for the same seeds.
 
@@ -66,15 +67,16 @@ class EngineEnv:
 # The compiled loop
 # --------------------------------------------------------------------------------------------------
 #
-# The loop is built once per (agent functions, env functions) and process, as a closure over them, so
-# that numba inlines them into it (a function passed as an argument would stay a call). Each is
-# recompiled from its own Python source (``py_func``): the same code as the PettingZoo/Gymnasium path
-# runs, compiled with two flags that change no result:
+# The loop is built once per (agent functions, env functions) and process, as a closure over them
+# (it compiles in about a second; numba cannot cache a closure on disk). By default each function is
+# a copy compiled from its own Python source (``py_func``, see ``_fast_copy``; cached on disk): the
+# same code as the PettingZoo/Gymnasium path runs, compiled with two flags that change no result:
 #
 # * ``_nrt=False``: no reference counting. In the shared versions every array a function receives
 #   or slices costs two atomic operations (numba's runtime counts references to each array's
 #   memory); the engine's loop only reads and writes arrays that its caller keeps alive, so it needs
-#   none. That was a quarter of the time of an SMC step.
+#   none. That was a quarter of the time of an SMC step (``benchmarks/bench_steps.py`` prints the
+#   gain, "fast build ... x the shared build").
 # * ``error_model="numpy"``: a division by zero gives inf or NaN instead of raising. The agents and
 #   envs never divide by zero (temperatures and weight sums are positive, checked at construction),
 #   so this removes only the exception paths, which also hinder optimisation.
@@ -157,7 +159,11 @@ def _fast_copy(f):
         clone.__qualname__ = py.__qualname__ + "__fast"
         clone.__module__ = py.__module__
         clone.__doc__ = py.__doc__
-        copy = _FAST_COPIES[f] = njit(cache=py.__closure__ is None, **_FAST_FLAGS)(clone)
+        try:  # cached on disk where numba can (a module-level function defined in a file)
+            copy = njit(cache=py.__closure__ is None, **_FAST_FLAGS)(clone)
+        except RuntimeError:  # e.g. defined at an interactive prompt: no file to cache beside
+            copy = njit(**_FAST_FLAGS)(clone)
+        _FAST_COPIES[f] = copy
     return copy
 
 

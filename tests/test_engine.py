@@ -96,6 +96,19 @@ def test_engine_falls_back_for_functions_that_allocate():
     _same_agents(a1, a2)
 
 
+def test_engine_fast_build_for_functions_without_a_source_file():
+    # as typed at an interactive prompt: numba cannot cache the copy on disk, the engine still runs
+    namespace = {"njit": njit}
+    exec(compile("@njit\ndef observe(state, obs):\n    obs[0] = state[0]\n    obs[1] = state[1]\n",
+                 "<stdin>", "exec"), namespace)  # fmt: skip
+    env = dataclasses.replace(boat_v0.engine_env(), observe=namespace["observe"])
+    _, a1 = _make(DiscreteSarsa, dict(n_actions=5), seed=4)
+    _, a2 = _make(DiscreteSarsa, dict(n_actions=5), seed=4)
+    r1, _ = run(a1, boat_v0.engine_env(), 20, seed=1)
+    r2, _ = run(a2, env, 20, seed=1)  # a fall-back warning would be an error here (pyproject)
+    np.testing.assert_array_equal(r1, r2)
+
+
 def test_engine_bad_input():
     _, ag = _make(SMCLearner, dict(n_samples=5), seed=0)
     with pytest.raises(ValueError, match="episodes"):
