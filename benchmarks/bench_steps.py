@@ -9,7 +9,8 @@ The three paths run the same agents on the same dynamics and give the same numbe
 * **engine**: ``smc_marl.engine.run`` on ``envs.boat_v0.engine_env()`` (the whole loop compiled);
   for the two agents with speed goals also **engine/shared**, ``run(..., fast=False)``: the loop
   built from the shared compiled functions, with numba's reference counting, to show what the
-  default build gains (the ratio is printed under "Goals").
+  default build gains (the ratio is printed under "Goals"); and whole 200,000-trial runs of those two
+  agents, as the full-scale Figure 2 runs them.
 
 Steps are counted two ways. A *decision* is one ``env.step`` (one action of the agent); by default
 the boat holds its direction until its grid cell changes, about 10 simulation *sub-steps* per
@@ -234,6 +235,32 @@ def block(title, agents, paths, env_kw, episodes, repeats):
 
 
 # --------------------------------------------------------------------------------------------------
+# Whole learning runs, as in Figure 2
+# --------------------------------------------------------------------------------------------------
+
+
+def whole_run_block(trials, repeats):
+    """The engine on whole runs of ``trials`` trials (a Figure 2 run: 200,000), agents with goals."""
+    print(
+        f"\nEngine, whole learning runs of {trials} trials as in Figure 2 (decide_on_cell=True; the\n"
+        f"policy changes as it learns, and with it the length of a decision)\n"
+        f"{'agent':<12} {'decisions/s (min-max)':>28} {'sub/dec':>7} {'dec/trial':>9} {'cpu%':>5}"
+    )
+    results = {}
+    for name in GOAL_ENGINE:
+        cls, kw = _AGENT_BY_NAME[name]
+        decisions, substeps = count_steps(cls, kw, {}, trials)
+        d, walls, cpus = measure("engine", cls, kw, {}, trials, repeats)
+        med, lo, hi = _rates(d, walls)
+        per_cpu = _rates(d, cpus)[0]
+        cpu = 100.0 * sum(cpus) / sum(walls)
+        rates = f"{_rate(med)} ({_rate(lo)}-{_rate(hi)})"
+        print(f"{name:<12} {rates:>28} {substeps / decisions:>7.2f} {d / trials:>9.1f} {cpu:>5.0f}", flush=True)
+        results[name] = (med, per_cpu)
+    return results
+
+
+# --------------------------------------------------------------------------------------------------
 # Two worker processes
 # --------------------------------------------------------------------------------------------------
 
@@ -340,10 +367,12 @@ def _verdict(rates, goal):
     )
 
 
-def print_goals(cell, every, parallel):
+def print_goals(cell, every, whole, parallel):
     print("\nGoals (agent decisions per second: median wall-clock rate of the runs above, and per CPU second)")
     for name, goal in GOAL_ENGINE.items():
         print(f"  engine, {name}, per core, decide_on_cell=True:  {_verdict(cell[name, 'engine'], goal)}")
+        if name in whole:
+            print(f"  engine, {name}, per core, whole Figure 2 runs:  {_verdict(whole[name], goal)}")
         if (name, "engine") in every:
             print(f"  engine, {name}, per core, decide_on_cell=False: {_verdict(every[name, 'engine'], goal)}")
     pz = [(name, v) for (name, path), v in cell.items() if path == "PettingZoo"]
@@ -378,6 +407,7 @@ def parse(argv=None):
         "(default 1000 1000 50000; --quick: 200 200 5000). The decide_on_cell=False block runs a tenth "
         "of them (its episodes are ~10x longer in decisions) and the 2-process block 5x the engine's.",
     )
+    p.add_argument("--whole-trials", type=int, help="trials of the whole-run block (default 200000; --quick: 20000)")
     p.add_argument("--quick", action="store_true", help="a smoke run: 2 repeats, small budgets")
     args = p.parse_args(argv)
     if args.episodes is None:
@@ -386,6 +416,10 @@ def parse(argv=None):
         args.episodes = args.episodes * 3
     if len(args.episodes) != 3 or min(args.episodes) < 1:
         p.error("--episodes takes one or three positive integers (PettingZoo, Gymnasium, engine)")
+    if args.whole_trials is None:
+        args.whole_trials = 20_000 if args.quick else 200_000
+    if args.whole_trials < 1:
+        p.error("--whole-trials must be >= 1")
     if args.repeats is None:
         args.repeats = 2 if args.quick else 5
     if args.repeats < 1:
@@ -410,8 +444,9 @@ def main(argv=None):
         "decide_on_cell=False (every sub-step is a decision)",
         every_agents, ["PettingZoo", "engine"], dict(decide_on_cell=False), every_episodes, args.repeats,
     )  # fmt: skip
+    whole = whole_run_block(args.whole_trials, args.repeats)
     parallel = parallel_block(5 * episodes["engine"], args.repeats)
-    print_goals(cell, every, parallel)
+    print_goals(cell, every, whole, parallel)
     print(f"\ntotal time {time.perf_counter() - t_start:.0f} s")
 
 

@@ -219,7 +219,7 @@ def make_env_rng(seed):
 
 
 def run(
-    agent, env: EngineEnv, episodes, seed=None, *, learn=True, env_rng=None, progress=False, chunk=1000, fast=True
+    agent, env: EngineEnv, episodes, seed=None, *, learn=True, env_rng=None, progress=False, chunk=None, fast=True
 ):
     """Run ``episodes`` whole episodes of ``agent`` on ``env`` in compiled code.
 
@@ -239,7 +239,10 @@ def run(
     env_rng : numpy.random.Generator, optional
         Continue an env generator from an earlier call instead of seeding a new one.
     progress : bool, default False
-        Show a progress bar (the loop runs in chunks of ``chunk`` episodes).
+        Show a progress bar.
+    chunk : int, optional
+        Episodes per compiled call (the bar advances between calls); default 1000 with a bar and
+        all episodes in one call without.
     fast : bool, default True
         Compile the loop without reference counting (see the module's notes); False builds it from
         the shared compiled functions. Both give the same numbers.
@@ -266,6 +269,10 @@ def run(
     lengths = np.zeros(episodes, dtype=np.int64)
     state = np.zeros(env.state_size)
     obs = np.zeros(env.obs_dim)
+    if chunk is None:  # without a bar, one compiled call: no return to Python between chunks
+        chunk = 1000 if progress else max(episodes, 1)
+    elif isinstance(chunk, bool) or not isinstance(chunk, (int, np.integer)) or chunk < 1:
+        raise ValueError(f"chunk must be an integer >= 1, got {chunk!r}")
     bar = tqdm(total=episodes, desc=f"{type(agent).__name__} on {env.name}", disable=not progress, leave=False)
     u_sel = np.empty(agent.n_select_uniforms)
     u_upd = np.empty(agent.n_update_uniforms)

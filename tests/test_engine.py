@@ -113,6 +113,8 @@ def test_engine_bad_input():
     _, ag = _make(SMCLearner, dict(n_samples=5), seed=0)
     with pytest.raises(ValueError, match="episodes"):
         run(ag, boat_v0.engine_env(), -1)
+    with pytest.raises(ValueError, match="chunk must be an integer >= 1, got 0"):
+        run(ag, boat_v0.engine_env(), 5, chunk=0)
     one = SMCLearner(gym.spaces.Box(0, 1, (1,)), gym.spaces.Box(-90, 90, (1,)))
     with pytest.raises(ValueError, match="observes 1 variables"):
         run(one, boat_v0.engine_env(), 1)
