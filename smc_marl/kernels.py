@@ -108,8 +108,9 @@ def boltzmann_exponentials(q, tau, out):
     Notes
     -----
     Subtracting the maximum keeps every exponent ``<= 0``, so the result is finite for any finite
-    ``q`` and any ``tau > 0``, and the largest weight is exactly 1. The exponentials are
-    :func:`smc_marl.elementary.exp`, in a loop of their own that the compiler vectorises.
+    ``q`` and any ``tau > 0``, and the largest weight is exactly 1. The exponents are computed as
+    ``(q_i - max q) * (1 / tau)`` and the exponentials with :func:`smc_marl.elementary.exp`, in a
+    loop of their own that the compiler vectorises.
     """
     n = q.shape[0]
     m = _maximum(q)
