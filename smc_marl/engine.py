@@ -196,9 +196,11 @@ def _loop_for(functions, args, fast=True):
     key = (functions, fast)
     loop = _LOOPS.get(key)
     if loop is None:
-        loop = _build_loop(functions, fast)
-        if fast:
+        if not fast:
+            loop = _build_loop(functions, fast)
+        else:
             try:
+                loop = _build_loop(functions, fast)
                 loop.compile(tuple(numba.typeof(a) for a in args))
             except (numba.core.errors.NumbaError, KeyError) as exc:
                 warnings.warn(
@@ -207,7 +209,7 @@ def _loop_for(functions, args, fast=True):
                     RuntimeWarning,
                     stacklevel=3,
                 )
-                return _loop_for(functions, args, fast=False)
+                loop = _loop_for(functions, args, fast=False)  # and remembered for these functions
         _LOOPS[key] = loop
     return loop
 
