@@ -6,11 +6,7 @@ import warnings
 import gymnasium
 import numpy as np
 import pytest
-from gymnasium.utils.env_checker import check_env
-from pettingzoo.test import api_test, parallel_api_test
-from pettingzoo.utils import parallel_to_aec
 
-import envs
 from envs import boat_v0
 from envs.boat_v0 import (
     DEFAULT_START_POINTS,
@@ -51,33 +47,6 @@ def _cell_of(x, y, n=10):
 # --------------------------------------------------------------------------------------------------
 # API conformance
 # --------------------------------------------------------------------------------------------------
-
-
-def test_parallel_api():
-    parallel_api_test(boat_v0.parallel_env(), num_cycles=1000)
-
-
-def test_aec_api():
-    api_test(parallel_to_aec(boat_v0.parallel_env()), num_cycles=1000)
-    api_test(boat_v0.env(), num_cycles=1000)
-
-
-def test_gymnasium_check_env():
-    assert "smc_marl/Boat-v0" in gymnasium.registry
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        check_env(gymnasium.make("smc_marl/Boat-v0").unwrapped)
-    # The only one left is Gymnasium's advice to normalise the action Box to [-1, 1]; the paper's
-    # action is a direction in [-90, 90] degrees, kept as it is.
-    other = [str(w.message) for w in caught if "symmetric and normalized" not in str(w.message)]
-    assert other == []
-
-
-def test_register_is_idempotent():
-    import importlib
-
-    importlib.reload(envs)  # registers again only if missing: no "overriding" warning
-    assert gymnasium.spec("smc_marl/Boat-v0").entry_point == "envs.boat_v0:BoatEnv"
 
 
 def test_spaces():

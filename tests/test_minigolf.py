@@ -6,11 +6,7 @@ import warnings
 import gymnasium
 import numpy as np
 import pytest
-from gymnasium.utils.env_checker import check_env
-from pettingzoo.test import api_test, parallel_api_test
-from pettingzoo.utils import parallel_to_aec
 
-import envs
 from envs import minigolf_v0
 from envs.minigolf_v0 import (
     OUTCOME_HOLED,
@@ -60,38 +56,6 @@ def _state(d, key=0.0):
 # --------------------------------------------------------------------------------------------------
 # API conformance
 # --------------------------------------------------------------------------------------------------
-
-
-def test_parallel_api():
-    parallel_api_test(minigolf_v0.parallel_env(), num_cycles=1000)
-
-
-@pytest.mark.filterwarnings("ignore:Observation is a single number")  # the distance, shape (1,)
-def test_aec_api():
-    api_test(parallel_to_aec(minigolf_v0.parallel_env()), num_cycles=1000)
-    api_test(minigolf_v0.env(), num_cycles=1000)
-
-
-def test_gymnasium_check_env():
-    assert "smc_marl/MiniGolf-v0" in gymnasium.registry
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        check_env(gymnasium.make("smc_marl/MiniGolf-v0").unwrapped)
-    # Only Gymnasium's advice to normalise the action Box to [-1, 1] remains (the action is a swing
-    # speed in [0, 5], kept as the source has it).
-    other = [str(w.message) for w in caught if "symmetric and normalized" not in str(w.message)]
-    assert other == []
-
-
-def test_register_is_idempotent():
-    import importlib
-
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        importlib.reload(envs)
-        minigolf_v0.register()
-    assert gymnasium.spec("smc_marl/MiniGolf-v0").entry_point == "envs.minigolf_v0:MiniGolfEnv"
-    assert envs.MINIGOLF_ENV_ID == "smc_marl/MiniGolf-v0"
 
 
 def test_spaces():

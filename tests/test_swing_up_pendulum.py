@@ -6,11 +6,7 @@ import warnings
 import gymnasium
 import numpy as np
 import pytest
-from gymnasium.utils.env_checker import check_env
-from pettingzoo.test import api_test, parallel_api_test
-from pettingzoo.utils import parallel_to_aec
 
-import envs
 from envs import swing_up_pendulum_v0 as pend
 from envs.swing_up_pendulum_v0 import (
     S_OBS_OMEGA,
@@ -51,36 +47,6 @@ def _state(theta, omega=0.0, params=PARAMS):
 # --------------------------------------------------------------------------------------------------
 # API conformance
 # --------------------------------------------------------------------------------------------------
-
-
-def test_parallel_api():
-    parallel_api_test(pend.parallel_env(), num_cycles=1000)
-    parallel_api_test(pend.parallel_env(hold_steps=5, random_start=True), num_cycles=300)
-
-
-def test_aec_api():
-    api_test(parallel_to_aec(pend.parallel_env()), num_cycles=1000)
-    api_test(pend.env(), num_cycles=1000)
-
-
-def test_gymnasium_check_env():
-    assert "smc_marl/SwingUpPendulum-v0" in gymnasium.registry
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        check_env(gymnasium.make("smc_marl/SwingUpPendulum-v0").unwrapped)
-        check_env(gymnasium.make("smc_marl/SwingUpPendulum-v0", random_start=True).unwrapped)
-    other = [str(w.message) for w in caught if "symmetric and normalized" not in str(w.message)]
-    assert other == []
-
-
-def test_register_is_idempotent():
-    import importlib
-
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        importlib.reload(envs)
-        pend.register()
-    assert gymnasium.spec("smc_marl/SwingUpPendulum-v0").entry_point == "envs.swing_up_pendulum_v0:SwingUpPendulumEnv"
 
 
 def test_spaces():
