@@ -1,4 +1,6 @@
-"""Tests of the two Figure 2 (right) baselines: tile-coded SARSA and continuous-action Q-learning."""
+"""Tests of the Figure 2 baselines: tile-coded SARSA, continuous-action Q-learning, discrete SARSA."""
+
+import re
 
 import numpy as np
 import pytest
@@ -6,6 +8,7 @@ from gymnasium import spaces
 from numba import njit
 
 from smc_marl.agents.continuous_q import ContinuousQLearning, interpolated_action, neighbour_contributions
+from smc_marl.agents.discrete_sarsa import DiscreteSarsa
 from smc_marl.agents.tile_coding import TileCodingSarsa, tile_indices
 
 BOAT_ACTIONS = spaces.Box(-90.0, 90.0, (1,))
@@ -374,3 +377,222 @@ def test_learns_a_one_state_bandit(cls, tolerance, seed):
     # within one cell of tile coding (it finds the nearest candidate, 10.125) and within one grid
     # step for continuous Q-learning (its two best actions may settle on their midpoint, 13.5)
     assert abs(greedy - a_star) <= tolerance
+
+
+# ---------------------------------------------------------------- step_size: per-trial or per-visit rates
+ALL_BASELINES = [
+    pytest.param(DiscreteSarsa, id="discrete_sarsa"),
+    pytest.param(TileCodingSarsa, id="tile_coding"),
+    pytest.param(ContinuousQLearning, id="continuous_q"),
+]
+MANY = np.int64(1000)  # trials completed: the per-trial rate would be 0.5 / (1 + 0.01 * 1000) = 0.5 / 11
+EMPTY = np.empty(0)
+
+
+class TestDiscreteSarsaStepSize:
+    def agent(self, step_size):
+        # 5 actions, two state cells; alpha0 = 0.5, alpha_decay = 0.01
+        agent = DiscreteSarsa(UNIT_OBS, BOAT_ACTIONS, n_actions=5, n_intervals=2, gamma=0.9, step_size=step_size, seed=0)
+        agent.values[1, 2] = 2.0
+        return agent
+
+    def test_visit_worked_example(self):
+        agent = self.agent("visit")
+        q, f = agent.values, agent._update_fn
+        # target = 1 + 0.9 * Q(s1, a2) = 2.8; first update of (s0, a1): alpha = 0.5
+        f(agent._tables, agent._hp, MANY, 0, 1, 1.0, 1, 2, False, EMPTY)
+        assert q[0, 1] == pytest.approx(1.4)
+        # second update of (s0, a1): alpha = 0.5 / (1 + 0.01 * 1); 1.4 + (0.5 / 1.01) * (2.8 - 1.4)
+        f(agent._tables, agent._hp, MANY, 0, 1, 1.0, 1, 2, False, EMPTY)
+        assert q[0, 1] == pytest.approx(1.4 + 0.7 / 1.01)
+        # first update of another pair (s1, a2), terminal with r = 0, after 1000 trials: alpha = 0.5
+        f(agent._tables, agent._hp, MANY, 1, 2, 0.0, 1, 2, True, EMPTY)
+        assert q[1, 2] == pytest.approx(1.0)
+        expected = np.zeros((2, 5))
+        expected[0, 1], expected[1, 2] = 2.0, 1.0
+        np.testing.assert_array_equal(agent.visits, expected)
+        assert agent.visits.dtype == np.float64 and agent.visits is agent._tables[3]
+
+    def test_trial_worked_example(self):
+        agent = self.agent("trial")
+        q, f = agent.values, agent._update_fn
+        a = 0.5 / 11  # the same rate for every pair after 1000 trials
+        f(agent._tables, agent._hp, MANY, 0, 1, 1.0, 1, 2, False, EMPTY)
+        assert q[0, 1] == pytest.approx(2.8 * a)
+        f(agent._tables, agent._hp, MANY, 0, 1, 1.0, 1, 2, False, EMPTY)
+        assert q[0, 1] == pytest.approx(2.8 * a + a * (2.8 - 2.8 * a))
+        f(agent._tables, agent._hp, MANY, 1, 2, 0.0, 1, 2, True, EMPTY)
+        assert q[1, 2] == pytest.approx(2.0 * (1 - a))
+        assert not agent.visits.any()  # not counted per trial
+
+    def test_visit_through_act_and_learn(self):
+        agent = DiscreteSarsa(UNIT_OBS, BOAT_ACTIONS, n_actions=5, n_intervals=2, step_size="visit", seed=3)
+        agent.counters[0] = 500
+        rewards = {}
+        for _ in range(40):  # one-step episodes in s0, reward = index of the action + 1
+            i = int(np.argmin(np.abs(agent.action_values - agent.act(S0)[0])))
+            rewards[i] = rewards.get(i, 0) + 1
+            agent.learn(float(i + 1), None, terminated=True)
+        # Q(s0, a_i) after n updates towards the constant target r with alpha_k = 0.5 / (1 + 0.01 k)
+        for i, n in rewards.items():
+            v = 0.0
+            for k in range(n):
+                v += 0.5 / (1 + 0.01 * k) * (i + 1.0 - v)
+            assert agent.values[0, i] == pytest.approx(v)
+            assert agent.visits[0, i] == n
+        assert agent.visits.sum() == 40 and agent.n_trials == 540
+
+
+class TestTileCodingStepSize:
+    def test_visit_worked_example(self):
+        agent = TileCodingSarsa(UNIT_OBS, BOAT_ACTIONS, n_intervals=2, gamma=0.99, step_size="visit", seed=0)
+        th, f = agent.weights, agent._update_fn
+        # candidate 3 has tiles (1, 2); candidate 10 has tiles (5, 5); candidate 2 has tiles (1, 1)
+        th[0, 0, 1], th[0, 1, 2] = 1.0, 0.5  # Q(s0, a_3) = 1.5
+        th[1, 0, 5], th[1, 1, 5] = 2.0, -1.0  # Q(s1, a_10) = 1.0
+        # first update of (s0, a_3), after 1000 trials: alpha = 0.5; target 1.29, delta -0.21
+        f(agent._tables, agent._hp, MANY, 0, 3, 0.3, 1, 10, False, EMPTY)
+        assert th[0, 0, 1] == pytest.approx(0.9475) and th[0, 1, 2] == pytest.approx(0.4475)
+        # second: alpha = 0.5 / 1.01, delta = 1.29 - 1.395 = -0.105, each tile by alpha delta / 2
+        f(agent._tables, agent._hp, MANY, 0, 3, 0.3, 1, 10, False, EMPTY)
+        tile_step = 0.5 / 1.01 * -0.105 / 2
+        assert th[0, 0, 1] == pytest.approx(0.9475 + tile_step)
+        assert th[0, 1, 2] == pytest.approx(0.4475 + tile_step)
+        assert agent.values[0, 3] == pytest.approx(1.395 + 0.5 / 1.01 * -0.105)
+        # candidate 2 shares tile 1 of tiling 0 (updated twice) but its own pair is new: alpha = 0.5.
+        # Q(s0, a_2) = th[0, 0, 1] + th[0, 1, 1]; terminal with r = 0 halves it
+        q2 = agent.values[0, 2]
+        assert q2 == pytest.approx(0.9475 + tile_step)
+        f(agent._tables, agent._hp, MANY, 0, 2, 0.0, 1, 10, True, EMPTY)
+        assert agent.values[0, 2] == pytest.approx(q2 / 2)
+        assert th[0, 1, 1] == pytest.approx(-q2 / 4)
+        expected = np.zeros((2, 80))
+        expected[0, 3], expected[0, 2] = 2.0, 1.0
+        np.testing.assert_array_equal(agent.visits, expected)
+
+    def test_trial_unchanged(self):
+        agent = TileCodingSarsa(UNIT_OBS, BOAT_ACTIONS, n_intervals=2, step_size="trial", seed=0)
+        th = agent.weights
+        th[0, 0, 1], th[0, 1, 2] = 1.0, 0.5
+        for _ in range(2):  # alpha = 0.5 / 11 both times
+            agent._update_fn(agent._tables, agent._hp, MANY, 0, 3, -1.5, 1, 10, True, EMPTY)
+        a = 0.5 / 11
+        q = 1.5 + a * (-1.5 - 1.5)
+        assert agent.values[0, 3] == pytest.approx(q + a * (-1.5 - q))
+        assert not agent.visits.any()
+
+
+class TestContinuousQStepSize:
+    def test_visit_worked_example(self):
+        agent = five_action_agent(gamma=0.9, step_size="visit", seed=0)
+        q, f = agent.values, agent._update_fn
+        q[0] = [-4.0, -1.0, -2.0, -10.0, -1.5]
+        q[1] = [0.5, 2.0, -1.0, 0.0, 0.0]  # max 2: target 2.8
+        # 1st update around j = 1: c = (0, 0.6, 0.4); a_1 and a_2 updated for the first time, alpha 0.5
+        f(agent._tables, agent._hp, MANY, 0, 1, 1.0, 1, 2, False, EMPTY)
+        np.testing.assert_allclose(q[0], [-4.0, 0.14, -1.04, -10.0, -1.5])
+        np.testing.assert_array_equal(agent.visits[0], [0, 1, 1, 0, 0])  # a_0 (c = 0) not counted
+        # 2nd around j = 1: shifted (0, 4.14, 2.96), c = (0, 4.14, 2.96) / 7.1; both at alpha 0.5 / 1.01
+        f(agent._tables, agent._hp, MANY, 0, 1, 1.0, 1, 2, False, EMPTY)
+        q1 = 0.14 + 0.5 / 1.01 * (4.14 / 7.1) * (2.8 - 0.14)
+        q2 = -1.04 + 0.5 / 1.01 * (2.96 / 7.1) * (2.8 + 1.04)
+        np.testing.assert_allclose(q[0], [-4.0, q1, q2, -10.0, -1.5])
+        # 3rd around j = 3, terminal, r = 1: K = {2, 3, 4}, Q = (q2, -10, -1.5), shifted (q2 + 10, 0, 8.5):
+        # a_2 (its third update) at 0.5 / 1.02, a_4 (its first) at 0.5, a_3 (c = 0) untouched
+        w2, w4 = q2 + 10.0, 8.5
+        f(agent._tables, agent._hp, MANY, 0, 3, 1.0, 1, 2, True, EMPTY)
+        q2_new = q2 + 0.5 / 1.02 * w2 / (w2 + w4) * (1.0 - q2)
+        q4_new = -1.5 + 0.5 * w4 / (w2 + w4) * (1.0 + 1.5)
+        np.testing.assert_allclose(q[0], [-4.0, q1, q2_new, -10.0, q4_new])
+        np.testing.assert_array_equal(agent.visits, [[0, 2, 3, 0, 1], [0, 0, 0, 0, 0]])
+
+    def test_trial_unchanged(self):
+        agent = five_action_agent(gamma=0.9, step_size="trial", seed=0)
+        q = agent.values
+        q[0] = [-4.0, -1.0, -2.0, -10.0, -1.5]
+        q[1] = [0.5, 2.0, -1.0, 0.0, 0.0]
+        agent._update_fn(agent._tables, agent._hp, MANY, 0, 1, 1.0, 1, 2, False, EMPTY)
+        a = 0.5 / 11
+        np.testing.assert_allclose(q[0], [-4.0, -1.0 + a * 0.6 * 3.8, -2.0 + a * 0.4 * 4.8, -10.0, -1.5])
+        assert not agent.visits.any()
+
+
+@pytest.mark.parametrize("cls", ALL_BASELINES)
+def test_step_size_default_is_trial_and_bit_identical(cls):
+    default = cls(UNIT_OBS, BOAT_ACTIONS, seed=21)
+    trial = cls(UNIT_OBS, BOAT_ACTIONS, step_size="trial", seed=21)
+    visit = cls(UNIT_OBS, BOAT_ACTIONS, step_size="visit", seed=21)
+    assert default.step_size == "trial" and trial.step_size == "trial" and visit.step_size == "visit"
+    assert default._hp[-1] == 0.0 and visit._hp[-1] == 1.0
+    a, b, c = (play(x, 600, seed=8) for x in (default, trial, visit))
+    np.testing.assert_array_equal(a, b)
+    assert all(np.array_equal(x, y) for x, y in zip(default._tables, trial._tables))
+    assert not trial.visits.any()
+    assert not np.array_equal(a, c)  # the per-visit rates learn other values, hence other actions
+    # one count per update; continuous Q-learning counts each of the 1 to 3 contributing actions
+    if cls is ContinuousQLearning:
+        assert 600 <= visit.visits.sum() <= 1800
+    else:
+        assert visit.visits.sum() == 600
+
+
+@pytest.mark.parametrize("cls", ALL_BASELINES)
+@pytest.mark.parametrize("value", ["episode", "Visit", None, 1])
+def test_bad_step_size(cls, value):
+    with pytest.raises(ValueError, match=r"step_size must be one of \['trial', 'visit'\], got " + re.escape(repr(value))):
+        cls(UNIT_OBS, BOAT_ACTIONS, step_size=value)
+
+
+BOAT_BASELINES = [
+    pytest.param(DiscreteSarsa, dict(n_actions=10), id="discrete_sarsa"),
+    pytest.param(TileCodingSarsa, dict(), id="tile_coding"),
+    pytest.param(ContinuousQLearning, dict(n_actions=40), id="continuous_q"),
+]
+
+
+def _boat_agent(cls, kw, seed):
+    from envs import boat_v0
+
+    env = boat_v0.parallel_env()
+    return env, cls(env.observation_space("boat_0"), env.action_space("boat_0"), seed=seed, step_size="visit", **kw)
+
+
+@pytest.mark.parametrize("fast", [True, False], ids=["fast", "shared"])
+@pytest.mark.parametrize("cls, kw", BOAT_BASELINES)
+def test_visit_engine_equals_python_path(cls, kw, fast):
+    from envs import boat_v0
+    from smc_marl import train
+    from smc_marl.engine import run
+
+    env, a1 = _boat_agent(cls, kw, seed=11)
+    _, a2 = _boat_agent(cls, kw, seed=11)
+    h = train(env, {"boat_0": a1}, 30, seed=4)
+    r, lengths = run(a2, boat_v0.engine_env(), 30, seed=4, fast=fast)
+    np.testing.assert_array_equal(h.returns["boat_0"], r)
+    np.testing.assert_array_equal(h.lengths, lengths)
+    assert len(a1._tables) == len(a2._tables)
+    assert all(np.array_equal(x, y) for x, y in zip(a1._tables, a2._tables))
+    assert a1.rng.bit_generator.state == a2.rng.bit_generator.state and a1.n_trials == a2.n_trials == 30
+    assert a1.visits.max() >= 2  # some pair was updated more than once: the per-visit rates were used
+
+
+@pytest.mark.parametrize("cls, kw", BOAT_BASELINES)
+def test_visit_checkpoint_round_trip(tmp_path, cls, kw):
+    from envs import boat_v0
+    from smc_marl import train
+
+    env, a = _boat_agent(cls, kw, seed=5)
+    _, b = _boat_agent(cls, kw, seed=5)
+    env_b = boat_v0.parallel_env()
+    train(env, {"boat_0": a}, 30, seed=1)
+    train(env_b, {"boat_0": b}, 30, seed=1)
+    b.save(tmp_path / "ckpt")
+    c = cls.load(tmp_path / "ckpt")
+    assert c.step_size == "visit" and c._hp[-1] == 1.0
+    assert c.visits.any()
+    np.testing.assert_array_equal(c.visits, b.visits)
+    h1 = train(env, {"boat_0": a}, 20)
+    h2 = train(env_b, {"boat_0": c}, 20)
+    np.testing.assert_array_equal(h1.returns["boat_0"], h2.returns["boat_0"])
+    assert all(np.array_equal(x, y) for x, y in zip(a._tables, c._tables))
+    assert a.rng.bit_generator.state == c.rng.bit_generator.state

@@ -65,7 +65,13 @@ class TabularAgent:
 
     @property
     def learning_rate(self) -> float:
-        """The current learning rate ``alpha(N) = alpha0 / (1 + alpha_decay N)``."""
+        """The current learning rate ``alpha(N) = alpha0 / (1 + alpha_decay N)`` of ``step_size="trial"``.
+
+        With ``step_size="visit"`` every state-action pair has its own, ``alpha0 / (1 +
+        alpha_decay n)`` after ``n`` updates of that pair (the agent's ``visits``), and this raises.
+        """
+        if getattr(self, "step_size", "trial") != "trial":
+            raise ValueError("with step_size='visit' each state-action pair has its own learning rate (see visits)")
         return float(decayed(self.alpha0, self.alpha_decay, self.n_trials))
 
     def _uniforms(self, n):
@@ -164,6 +170,14 @@ class TabularAgent:
 
 
 _EMPTY = np.empty(0)
+
+
+#: What the ``N`` of a learning-rate schedule ``alpha0 / (1 + alpha_decay N)`` counts: ``"trial"``,
+#: the trials completed (Table 2's footnote, the paper's reading), or ``"visit"``, the updates of
+#: the same state-action pair so far (the usual condition for tabular TD to converge: every pair
+#: keeps a step size of its own, and a rarely visited pair is not starved by the trials spent
+#: elsewhere).
+STEP_SIZES = ("trial", "visit")
 
 
 def schedule_checks(tau0, tau_decay):

@@ -5,15 +5,15 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .._validation import check_int, check_real
+from .._validation import check_choice, check_int, check_real
 from ..kernels import sarsa_target, td_update
 from ..schedules import decayed
-from ._tabular import TabularAgent
+from ._tabular import STEP_SIZES, TabularAgent
 from .discrete_sarsa import evenly_spaced_actions
 
 __all__ = ["ContinuousQLearning", "neighbour_contributions", "interpolated_action"]
 
-_ALPHA0, _ALPHA_DECAY, _GAMMA, _EPS0, _EPS_DECAY = range(5)
+_ALPHA0, _ALPHA_DECAY, _GAMMA, _EPS0, _EPS_DECAY, _PER_VISIT = range(6)
 
 
 @njit(cache=True, inline="always")
@@ -105,8 +105,9 @@ def _cq_select(tables, hp, n_trials, s, u):
 
 @njit(cache=True)
 def _cq_update(tables, hp, n_trials, s, i, reward, s2, i2, terminal, u):
-    q, actions, contrib = tables
+    q, actions, contrib, visits = tables
     n = q.shape[1]
+    per_visit = hp[_PER_VISIT] != 0.0
     alpha = decayed(hp[_ALPHA0], hp[_ALPHA_DECAY], n_trials)
     next_value = 0.0
     if not terminal:  # max_a Q(s_{t+1}, a)
@@ -120,7 +121,12 @@ def _cq_update(tables, hp, n_trials, s, i, reward, s2, i2, terminal, u):
     for o in range(3):
         k = i - 1 + o
         if 0 <= k < n and contrib[o] > 0.0:
-            q[s, k] = td_update(q[s, k], target, alpha * contrib[o])
+            if per_visit:  # step_size="visit": N counts the earlier updates of (s, a_k)
+                alpha_k = decayed(hp[_ALPHA0], hp[_ALPHA_DECAY], visits[s, k])
+                visits[s, k] += 1.0
+                q[s, k] = td_update(q[s, k], target, alpha_k * contrib[o])
+            else:
+                q[s, k] = td_update(q[s, k], target, alpha * contrib[o])
     return i2
 
 
@@ -131,7 +137,7 @@ def _cq_greedy(tables, s):
 
 @njit(cache=True)
 def _cq_action(tables, hp, s, i):
-    q, actions, contrib = tables
+    q, actions, contrib, visits = tables
     neighbour_contributions(q[s], i, contrib)
     return interpolated_action(actions, i, contrib)
 
@@ -155,6 +161,12 @@ class ContinuousQLearning(TabularAgent):
         (:func:`~smc_marl.agents.discrete_sarsa.evenly_spaced_actions`).
     alpha0, alpha_decay : float, default 0.5, 0.01
         Learning rate ``alpha(N) = alpha0 / (1 + alpha_decay N)`` (Table 2), ``alpha0`` in (0, 1].
+    step_size : {"trial", "visit"}, default "trial"
+        What ``N`` of the learning rate counts: ``"trial"``, the trials completed (Table 2's
+        footnote, the paper's reading); ``"visit"``, the earlier updates of each pair ``(s_t,
+        a_k)`` (:attr:`visits`). An update moves up to three actions; each contributing action
+        (``c_k > 0``) uses its own count for its rate, ``alpha0 / (1 + alpha_decay n_k)``, and
+        then that count grows by one. An action with ``c_k = 0`` is not updated and not counted.
     gamma : float, default 0.99
         Discount factor in [0, 1].
     epsilon0, epsilon_decay : float, default 0.4, 0.005
@@ -192,7 +204,9 @@ class ContinuousQLearning(TabularAgent):
       target ``u = r_t + gamma max_k Q(s_{t+1}, a_k)`` (``u = r_t`` when ``s_{t+1}`` is terminal),
       each contributing action moves in proportion to its contribution,
       ``Q(s_t, a_k) <- Q(s_t, a_k) + alpha c_k (u - Q(s_t, a_k))`` for ``k in K``. The target is
-      computed before any value changes.
+      computed before any value changes. With ``step_size="visit"`` each ``a_k`` with ``c_k > 0``
+      has its own ``alpha = alpha0 / (1 + alpha_decay n_k)``, ``n_k`` its earlier updates in
+      ``s_t``.
     * **Contributions at update time** are recomputed from ``Q(s_t, .)`` and ``j`` rather than
       stored when the action is executed: nothing changes ``Q`` between the :meth:`act` that
       executes ``a_t`` and the :meth:`learn` that follows, so they are the same numbers, and a
@@ -234,6 +248,7 @@ class ContinuousQLearning(TabularAgent):
         n_actions=40,
         alpha0=0.5,
         alpha_decay=0.01,
+        step_size="trial",
         gamma=0.99,
         epsilon0=0.4,
         epsilon_decay=0.005,
@@ -250,17 +265,31 @@ class ContinuousQLearning(TabularAgent):
             seed=seed,
         )
         self.n_actions = check_int("n_actions", n_actions, 2)
+        self.step_size = check_choice("step_size", step_size, STEP_SIZES)
         self.epsilon0 = check_real("epsilon0", epsilon0, 0.0, 1.0)
         self.epsilon_decay = check_real("epsilon_decay", epsilon_decay, 0.0)
         self.action_values = evenly_spaced_actions(self.low, self.high, self.n_actions)
         q = np.zeros((self.n_states, self.n_actions))
-        self._tables = (q, self.action_values, np.zeros(3))
-        self._hp = np.array([self.alpha0, self.alpha_decay, self.gamma, self.epsilon0, self.epsilon_decay])
+        visits = np.zeros((self.n_states, self.n_actions))
+        self._tables = (q, self.action_values, np.zeros(3), visits)
+        per_visit = 1.0 if self.step_size == "visit" else 0.0
+        self._hp = np.array(
+            [self.alpha0, self.alpha_decay, self.gamma, self.epsilon0, self.epsilon_decay, per_visit]
+        )
 
     @property
     def values(self):
         """``Q``, shape ``(n_states, n_actions)`` (a view)."""
         return self._tables[0]
+
+    @property
+    def visits(self):
+        """Updates of each pair ``(s, a_k)`` so far, float64, shape ``(n_states, n_actions)`` (a view).
+
+        Counted only with ``step_size="visit"`` (the ``N`` of its learning rate), once per update
+        in which ``a_k`` contributes (``c_k > 0``); all zero with ``"trial"``.
+        """
+        return self._tables[3]
 
     @property
     def exploration_rate(self) -> float:

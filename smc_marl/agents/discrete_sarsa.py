@@ -5,14 +5,14 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .._validation import check_int
+from .._validation import check_choice, check_int
 from ..kernels import boltzmann_exponentials, cumulative_weights, sarsa_target, select_by_weight, td_update
 from ..schedules import decayed
-from ._tabular import TabularAgent, schedule_checks
+from ._tabular import STEP_SIZES, TabularAgent, schedule_checks
 
 __all__ = ["DiscreteSarsa", "evenly_spaced_actions", "boltzmann_select"]
 
-_ALPHA0, _ALPHA_DECAY, _GAMMA, _TAU0, _TAU_DECAY = range(5)
+_ALPHA0, _ALPHA_DECAY, _GAMMA, _TAU0, _TAU_DECAY, _PER_VISIT = range(6)
 
 
 def evenly_spaced_actions(low, high, n):
@@ -40,14 +40,19 @@ def boltzmann_select(q, tau, u, scratch):
 
 @njit(cache=True)
 def _sarsa_select(tables, hp, n_trials, s, u):
-    q, actions, scratch = tables
+    q, actions, scratch, visits = tables
     return boltzmann_select(q[s], decayed(hp[_TAU0], hp[_TAU_DECAY], n_trials), u[0], scratch)
 
 
 @njit(cache=True)
 def _sarsa_update(tables, hp, n_trials, s, i, reward, s2, i2, terminal, u):
     q = tables[0]
-    alpha = decayed(hp[_ALPHA0], hp[_ALPHA_DECAY], n_trials)
+    if hp[_PER_VISIT] != 0.0:  # step_size="visit": N counts the earlier updates of (s, a_i)
+        visits = tables[3]
+        alpha = decayed(hp[_ALPHA0], hp[_ALPHA_DECAY], visits[s, i])
+        visits[s, i] += 1.0
+    else:  # step_size="trial": N counts the trials completed
+        alpha = decayed(hp[_ALPHA0], hp[_ALPHA_DECAY], n_trials)
     q[s, i] = td_update(q[s, i], sarsa_target(reward, hp[_GAMMA], q[s2, i2], terminal), alpha)
     return i2
 
@@ -75,7 +80,12 @@ class DiscreteSarsa(TabularAgent):
         Number of actions ``>= 2``, at the centres of equal cells (:func:`evenly_spaced_actions`);
         the paper uses 5, 10, 20 and 40.
     alpha0, alpha_decay : float, default 0.5, 0.01
-        Learning rate schedule (Table 2).
+        Learning rate schedule ``alpha(N) = alpha0 / (1 + alpha_decay N)`` (Table 2).
+    step_size : {"trial", "visit"}, default "trial"
+        What ``N`` of the learning rate counts: ``"trial"``, the trials completed (Table 2's
+        footnote, the paper's reading); ``"visit"``, the earlier updates of the same pair
+        ``(s_t, a_t)`` (:attr:`visits`), so the ``n``-th update of a pair uses ``alpha0 / (1 +
+        alpha_decay (n - 1))`` however many trials have passed.
     gamma : float, default 0.99
         Discount factor.
     tau0, tau_decay : float, default 3.0, 0.0001
@@ -106,6 +116,7 @@ class DiscreteSarsa(TabularAgent):
         n_actions=40,
         alpha0=0.5,
         alpha_decay=0.01,
+        step_size="trial",
         gamma=0.99,
         tau0=3.0,
         tau_decay=0.0001,
@@ -122,13 +133,25 @@ class DiscreteSarsa(TabularAgent):
             seed=seed,
         )
         self.n_actions = check_int("n_actions", n_actions, 2)
+        self.step_size = check_choice("step_size", step_size, STEP_SIZES)
         self.tau0, self.tau_decay = schedule_checks(tau0, tau_decay)
         self.action_values = evenly_spaced_actions(self.low, self.high, self.n_actions)
         q = np.zeros((self.n_states, self.n_actions))
-        self._tables = (q, self.action_values, np.zeros(self.n_actions))
-        self._hp = np.array([self.alpha0, self.alpha_decay, self.gamma, self.tau0, self.tau_decay])
+        visits = np.zeros((self.n_states, self.n_actions))
+        self._tables = (q, self.action_values, np.zeros(self.n_actions), visits)
+        per_visit = 1.0 if self.step_size == "visit" else 0.0
+        self._hp = np.array([self.alpha0, self.alpha_decay, self.gamma, self.tau0, self.tau_decay, per_visit])
 
     @property
     def values(self):
         """``Q``, shape ``(n_states, n_actions)``."""
         return self._tables[0]
+
+    @property
+    def visits(self):
+        """Updates of each pair ``(s, a_i)`` so far, float64, shape ``(n_states, n_actions)`` (a view).
+
+        Counted only with ``step_size="visit"`` (the ``N`` of its learning rate); all zero with
+        ``"trial"``.
+        """
+        return self._tables[3]

@@ -7,15 +7,15 @@ import math
 import numpy as np
 from numba import njit
 
-from .._validation import check_int, check_real
+from .._validation import check_choice, check_int, check_real
 from ..kernels import sarsa_target, td_update
 from ..schedules import decayed
-from ._tabular import TabularAgent, schedule_checks
+from ._tabular import STEP_SIZES, TabularAgent, schedule_checks
 from .discrete_sarsa import boltzmann_select, evenly_spaced_actions
 
 __all__ = ["TileCodingSarsa", "tile_indices"]
 
-_ALPHA0, _ALPHA_DECAY, _GAMMA, _TAU0, _TAU_DECAY = range(5)
+_ALPHA0, _ALPHA_DECAY, _GAMMA, _TAU0, _TAU_DECAY, _PER_VISIT = range(6)
 
 
 @njit(cache=True, inline="always")
@@ -80,7 +80,7 @@ def tile_value(theta_s, tiles):
 @njit(cache=True, inline="always")
 def _state_values(tables, s):
     """``Q(s, a_i)`` for every candidate ``a_i``, written into the ``qbuf`` scratch array."""
-    theta, candidates, tiles_of, qbuf, wbuf = tables
+    theta, candidates, tiles_of, qbuf, wbuf, visits = tables
     for i in range(tiles_of.shape[0]):
         qbuf[i] = tile_value(theta[s], tiles_of[i])
     return qbuf
@@ -94,9 +94,13 @@ def _tc_select(tables, hp, n_trials, s, u):
 
 @njit(cache=True)
 def _tc_update(tables, hp, n_trials, s, i, reward, s2, i2, terminal, u):
-    theta, candidates, tiles_of, qbuf, wbuf = tables
+    theta, candidates, tiles_of, qbuf, wbuf, visits = tables
     m = tiles_of.shape[1]
-    alpha = decayed(hp[_ALPHA0], hp[_ALPHA_DECAY], n_trials)
+    if hp[_PER_VISIT] != 0.0:  # step_size="visit": N counts the earlier updates of (s, candidate i)
+        alpha = decayed(hp[_ALPHA0], hp[_ALPHA_DECAY], visits[s, i])
+        visits[s, i] += 1.0
+    else:  # step_size="trial": N counts the trials completed
+        alpha = decayed(hp[_ALPHA0], hp[_ALPHA_DECAY], n_trials)
     old = tile_value(theta[s], tiles_of[i])
     next_value = 0.0 if terminal else tile_value(theta[s2], tiles_of[i2])
     # Eq. 1 on Q(s, a); the change alpha (u - Q) is shared equally by the m active tiles
@@ -135,6 +139,13 @@ class TileCodingSarsa(TabularAgent):
         Number of tilings ``m >= 1``; tiles are ``m r`` wide.
     alpha0, alpha_decay : float, default 0.5, 0.01
         Learning rate ``alpha(N) = alpha0 / (1 + alpha_decay N)`` (Table 2), ``alpha0`` in (0, 1].
+    step_size : {"trial", "visit"}, default "trial"
+        What ``N`` of the learning rate counts: ``"trial"``, the trials completed (Table 2's
+        footnote, the paper's reading); ``"visit"``, the earlier updates of the same pair (state
+        cell ``s_t``, executed candidate ``a_i``) (:attr:`visits`). One rate serves the whole
+        update of the pair's ``m`` active tiles, and only that pair's count grows, although the
+        tiles are shared with neighbouring candidates: a count per tile would let the updates of
+        a neighbour slow down the learning of a candidate never tried.
     gamma : float, default 0.99
         Discount factor in [0, 1].
     tau0, tau_decay : float, default 3.0, 0.0001
@@ -175,7 +186,8 @@ class TileCodingSarsa(TabularAgent):
       divided by the number of tilings (Sutton and Barto's convention), so ``Q(s_t, a_t)`` itself
       moves exactly as in tabular SARSA, ``Q <- (1 - alpha) Q + alpha u``; the neighbouring
       candidates that share a tile move with it (the generalization over actions the paper
-      discusses in Section 4.1).
+      discusses in Section 4.1). With ``step_size="visit"``, ``alpha`` is ``alpha0 / (1 +
+      alpha_decay n)`` for the ``n`` earlier updates of ``(s_t, a_t)``.
     * **Greedy action** (evaluation): the candidate of highest value (first of ties).
 
     References
@@ -206,6 +218,7 @@ class TileCodingSarsa(TabularAgent):
         n_tilings=2,
         alpha0=0.5,
         alpha_decay=0.01,
+        step_size="trial",
         gamma=0.99,
         tau0=3.0,
         tau_decay=0.0001,
@@ -223,6 +236,7 @@ class TileCodingSarsa(TabularAgent):
         )
         self.resolution = check_real("resolution", resolution, 0.0, low_open=True)
         self.n_tilings = check_int("n_tilings", n_tilings, 1)
+        self.step_size = check_choice("step_size", step_size, STEP_SIZES)
         self.tau0, self.tau_decay = schedule_checks(tau0, tau_decay)
         self.n_cells = _cell_count(self.low, self.high, self.resolution)
         self.tile_width = self.n_tilings * self.resolution
@@ -234,13 +248,24 @@ class TileCodingSarsa(TabularAgent):
             tile_indices(self.candidates[i], self.low, self.resolution, n, m, tiles[i])
         self.tiles = tiles
         theta = np.zeros((self.n_states, m, self.n_tiles))
-        self._tables = (theta, self.candidates, tiles, np.zeros(n), np.zeros(n))
-        self._hp = np.array([self.alpha0, self.alpha_decay, self.gamma, self.tau0, self.tau_decay])
+        visits = np.zeros((self.n_states, n))
+        self._tables = (theta, self.candidates, tiles, np.zeros(n), np.zeros(n), visits)
+        per_visit = 1.0 if self.step_size == "visit" else 0.0
+        self._hp = np.array([self.alpha0, self.alpha_decay, self.gamma, self.tau0, self.tau_decay, per_visit])
 
     @property
     def weights(self):
         """The tile weights ``theta``, shape ``(n_states, n_tilings, n_tiles)`` (a view)."""
         return self._tables[0]
+
+    @property
+    def visits(self):
+        """Updates of each pair (state, candidate) so far, float64, shape ``(n_states, n_cells)`` (a view).
+
+        Counted only with ``step_size="visit"`` (the ``N`` of its learning rate); all zero with
+        ``"trial"``.
+        """
+        return self._tables[5]
 
     @property
     def values(self):
