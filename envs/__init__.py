@@ -9,12 +9,15 @@
   code), one agent ``"golfer_0"``; Gymnasium ``"smc_marl/MiniGolf-v0"``.
 - :mod:`envs.swing_up_pendulum_v0`: Doya's (2000) swing-up pendulum, one agent ``"pendulum_0"``;
   Gymnasium ``"smc_marl/SwingUpPendulum-v0"``.
+- :mod:`envs.bandit_v0`: continuous bandits (one state, one step, a known optimum) for testing and
+  ablating the agents, one agent ``"agent_0"``; Gymnasium ``"smc_marl/Bandit-v0"``.
 
 Importing this package registers the Gymnasium envs; it compiles nothing and does not import
 matplotlib (rendering imports it when first used).
 """
 
-from envs import boat_v0, continuous_games_v0, minigolf_v0, multi_boat_v0, swing_up_pendulum_v0
+from envs import bandit_v0, boat_v0, continuous_games_v0, minigolf_v0, multi_boat_v0, swing_up_pendulum_v0
+from envs.bandit_v0 import BANDIT_ENV_ID
 from envs.boat_v0 import BOAT_ENV_ID
 from envs.minigolf_v0 import MINIGOLF_ENV_ID
 from envs.swing_up_pendulum_v0 import PENDULUM_ENV_ID
@@ -25,10 +28,12 @@ __all__ = [
     "continuous_games_v0",
     "minigolf_v0",
     "swing_up_pendulum_v0",
+    "bandit_v0",
     "BOAT_ENV_ID",
     "MINIGOLF_ENV_ID",
     "PENDULUM_ENV_ID",
+    "BANDIT_ENV_ID",
 ]
 
-for _module in (boat_v0, minigolf_v0, swing_up_pendulum_v0):
+for _module in (boat_v0, minigolf_v0, swing_up_pendulum_v0, bandit_v0):
     _module.register()  # idempotent
