@@ -18,6 +18,14 @@ Eq. 5-6, uniform kernels       :func:`uniform_kernel_bounds`, :func:`kernel_move
 Sec. 3.1, action selection     :func:`select_by_weight`
 =============================  ==========================================
 
+Beyond the paper (the switches of :class:`~smc_marl.agents.SMCLearner`, off in its paper preset):
+
+=============================================  ==========================================
+adaptive tempering to a target N_eff           :func:`ess_tempered_weights`
+kernel minimum width (regularised PF)          :func:`widen_kernels`
+child value from the neighbouring samples      :func:`interpolated_value`
+=============================================  ==========================================
+
 The functions are compiled with ``inline="always"``: numba copies their code into the compiled
 function that calls them (an agent's step function, or another kernel), so that one step of an
 agent is one compiled function. A call would cost more than these small functions do: for a callee
@@ -45,6 +53,9 @@ __all__ = [
     "uniform_kernel_bounds",
     "kernel_move",
     "sort_samples",
+    "ess_tempered_weights",
+    "widen_kernels",
+    "interpolated_value",
 ]
 
 
@@ -323,22 +334,224 @@ def kernel_move(left, right, u):
 
 
 @njit(cache=True, inline="always")
-def sort_samples(actions, values, weights):
-    """Sort a state's samples by action, carrying their values and weights (insertion sort, in place).
+def sort_samples(actions, values, weights, counts):
+    """Sort a state's samples by action, carrying their values, weights and visit counts (in place).
 
-    Keeping the samples sorted makes a sample's neighbours in Eq. 6 its neighbours in the array.
+    An insertion sort (stable, ``O(N)`` on the nearly sorted sets a move leaves). Keeping the samples
+    sorted makes a sample's neighbours in Eq. 6 its neighbours in the array.
     """
     n = actions.shape[0]
     for i in range(1, n):
         a = actions[i]
         v = values[i]
         w = weights[i]
+        c = counts[i]
         j = i - 1
         while j >= 0 and actions[j] > a:
             actions[j + 1] = actions[j]
             values[j + 1] = values[j]
             weights[j + 1] = weights[j]
+            counts[j + 1] = counts[j]
             j -= 1
         actions[j + 1] = a
         values[j + 1] = v
         weights[j + 1] = w
+        counts[j + 1] = c
+
+
+@njit(cache=True, inline="always")
+def _tempered_sums(d, b, out):
+    """``e_i = exp(b d_i)`` into ``out``; returns ``(sum e, sum d e, sum e^2, sum d e^2)``."""
+    s0 = 0.0
+    s1 = 0.0
+    s2 = 0.0
+    s3 = 0.0
+    for i in range(d.shape[0]):
+        out[i] = exp(b * d[i])
+    for i in range(d.shape[0]):
+        e = out[i]
+        s0 += e
+        s1 += d[i] * e
+        s2 += e * e
+        s3 += d[i] * e * e
+    return s0, s1, s2, s3
+
+
+@njit(cache=True, inline="always")
+def ess_tempered_weights(q, target, b0, d, out):
+    """Boltzmann weights whose effective sample size (Eq. 3) is ``target``: adaptive tempering.
+
+    Finds the inverse temperature ``beta >= 0`` with ``N_eff(softmax(beta q)) = target``, where
+    ``N_eff = (sum_i e_i)^2 / sum_i e_i^2`` and ``e_i = exp(beta (q_i - max q))``, and writes the
+    normalised weights into ``out``.
+
+    Parameters
+    ----------
+    q : ndarray of float64, shape (N,)
+        Action values.
+    target : float
+        The wanted ``N_eff``, in ``[1, N]``.
+    b0 : float
+        Starting guess for ``b = beta (max q - min q)`` (the previous solution of this state:
+        tempering moves little between two updates); any value ``>= 0``.
+    d : ndarray of float64, shape (N,)
+        Work space.
+    out : ndarray of float64, shape (N,)
+        Written with the weights.
+
+    Returns
+    -------
+    b : float
+        The solution in units of the value range, ``b = beta (max q - min q)``; ``0`` when all
+        values are equal (uniform weights) and ``inf`` when ``target`` is at most the number of
+        samples that share the maximum (uniform weights on those).
+
+    Notes
+    -----
+    ``N_eff`` falls strictly from ``N`` (``beta = 0``) to the number of maxima ``m``
+    (``beta -> inf``), so the root is unique when ``m < target < N``. It is found by Newton's method
+    on ``log N_eff(b) - log target`` inside a bracket that every step narrows (a step that would
+    leave the bracket bisects it instead), on values scaled to ``d_i = (q_i - max q) / (max q -
+    min q)`` in ``[-1, 0]``: ``b`` does not depend on the units of ``q``, so neither do the
+    weights. This is the adaptive choice of the next temperature in SMC samplers (Jasra, Stephens,
+    Doucet and Tsagaris, "Inference for Levy-driven stochastic volatility models via adaptive
+    sequential Monte Carlo", Scand. J. Stat. 2011; Del Moral, Doucet and Jasra, "An adaptive
+    sequential Monte Carlo method for approximate Bayesian computation", Stat. Comput. 2012), which
+    picks the tempering increment so that the weights keep a chosen ``N_eff``; here the tempered
+    target is the Boltzmann policy ``exp(beta Q(s, .))``.
+    """
+    n = q.shape[0]
+    hi_q = q[0]
+    lo_q = q[0]
+    for i in range(1, n):
+        if q[i] > hi_q:
+            hi_q = q[i]
+        if q[i] < lo_q:
+            lo_q = q[i]
+    rng = hi_q - lo_q
+    if not rng > 0.0:
+        for i in range(n):
+            out[i] = 1.0 / n
+        return 0.0
+    m = 0
+    for i in range(n):
+        d[i] = (q[i] - hi_q) / rng
+        if q[i] == hi_q:
+            m += 1
+    if target <= m:
+        for i in range(n):
+            out[i] = 1.0 / m if q[i] == hi_q else 0.0
+        return np.inf
+    if target >= n:
+        for i in range(n):
+            out[i] = 1.0 / n
+        return 0.0
+    log_target = np.log(target)
+    lo = 0.0  # N_eff(lo) > target
+    hi = np.inf  # N_eff(hi) < target
+    b = b0 if (b0 > 1e-8 and b0 < 1e300) else 1.0
+    for _ in range(200):
+        s0, s1, s2, s3 = _tempered_sums(d, b, out)
+        g = 2.0 * np.log(s0) - np.log(s2) - log_target
+        if g > 0.0:
+            lo = b
+        else:
+            hi = b
+        if abs(g) <= 1e-13 or (hi < np.inf and hi - lo <= 1e-15 * hi):
+            break
+        slope = 2.0 * s1 / s0 - 2.0 * s3 / s2  # d g / d b, < 0
+        step = b - g / slope if slope < 0.0 else -1.0
+        if hi == np.inf:
+            b = min(step, 4.0 * b) if step > lo else 4.0 * b
+        elif lo < step < hi:
+            b = step
+        else:
+            b = np.sqrt(lo * hi) if lo > 0.0 else 0.5 * hi
+    total = 0.0
+    for i in range(n):
+        total += out[i]
+    for i in range(n):
+        out[i] /= total
+    return b
+
+
+@njit(cache=True, inline="always")
+def widen_kernels(samples, low, high, width, left, right):
+    """A minimum width for the kernels of Eq. 6, in place (the regularised particle filter's jitter).
+
+    Parameters
+    ----------
+    samples : ndarray of float64, shape (N,)
+        The samples the kernels belong to.
+    low, high : float
+        Action bounds.
+    width : float
+        The minimum width, ``0 <= width <= high - low``.
+    left, right : ndarray of float64, shape (N,)
+        Kernel supports from :func:`uniform_kernel_bounds`; a support narrower than ``width`` is
+        replaced by ``[a_i - width / 2, a_i + width / 2]`` shifted inside ``[low, high]``.
+
+    Notes
+    -----
+    Eq. 6's kernels shrink with the gaps between samples, so copies of one sample (after a
+    resampling that kept one parent many times) have empty kernels and can never spread again:
+    the "sample impoverishment" the paper names. The regularised particle filter (Musso, Oudjane and
+    Le Gland, "Improving regularised particle filters", in Doucet, de Freitas and Gordon (eds.),
+    *Sequential Monte Carlo Methods in Practice*, Springer 2001; Arulampalam et al. 2002, Sec. V.C)
+    moves the resampled particles with a kernel of a bandwidth that does not vanish; here the
+    bandwidth is Eq. 6's wherever that is wider than ``width``.
+    """
+    for i in range(samples.shape[0]):
+        if right[i] - left[i] < width:
+            lft = samples[i] - 0.5 * width
+            rgt = samples[i] + 0.5 * width
+            if lft < low:
+                rgt += low - lft
+                lft = low
+            if rgt > high:
+                lft -= rgt - high
+                rgt = high
+            left[i] = max(lft, low)
+            right[i] = rgt
+    return left, right
+
+
+@njit(cache=True, inline="always")
+def interpolated_value(actions, values, x):
+    """The value at action ``x`` interpolated linearly between the two samples around it.
+
+    Parameters
+    ----------
+    actions : ndarray of float64, shape (N,)
+        Sorted sample actions.
+    values : ndarray of float64, shape (N,)
+        Their values.
+    x : float
+        An action.
+
+    Returns
+    -------
+    float
+        ``values`` of the nearest sample outside ``[a_1, a_N]``; between two samples ``a_j <= x <=
+        a_{j+1}`` the linear interpolation (the mean of the two if they coincide).
+
+    Notes
+    -----
+    The paper lets each moved child inherit its parent's value and calls that a variable-resolution
+    generalisation over the region between samples (end of Sec. 3.3). Interpolating instead gives a
+    child between its parent and a neighbour a value between theirs: the piecewise-linear
+    generalisation of the critic's values over the action, at the same resolution.
+    """
+    n = actions.shape[0]
+    if x <= actions[0]:
+        return values[0]
+    if x >= actions[n - 1]:
+        return values[n - 1]
+    j = 0
+    while j < n - 2 and actions[j + 1] < x:
+        j += 1
+    gap = actions[j + 1] - actions[j]
+    if not gap > 0.0:
+        return 0.5 * (values[j] + values[j + 1])
+    t = (x - actions[j]) / gap
+    return values[j] + t * (values[j + 1] - values[j])

@@ -168,8 +168,10 @@ def test_sort_samples_carries_values_and_weights():
     a = np.array([3.0, 1.0, 2.0])
     q = np.array([30.0, 10.0, 20.0])
     w = np.array([0.3, 0.1, 0.6])
-    sort_samples(a, q, w)
+    c = np.array([3.0, 1.0, 2.0])
+    sort_samples(a, q, w, c)
     assert a.tolist() == [1.0, 2.0, 3.0] and q.tolist() == [10.0, 20.0, 30.0] and w.tolist() == [0.1, 0.6, 0.3]
+    assert c.tolist() == [1.0, 2.0, 3.0]
 
 
 @settings(max_examples=200, deadline=None)

@@ -7,7 +7,11 @@ from numba import njit
 
 from .._validation import check_choice, check_int, check_real
 from ..kernels import (
+    _maximum,
     boltzmann_weights,
+    ess_tempered_weights,
+    interpolated_value,
+    widen_kernels,
     cumulative_weights,
     effective_sample_size,
     importance_weight_update,
@@ -20,25 +24,61 @@ from ..kernels import (
     uniform_kernel_bounds,
 )
 from ..schedules import decayed
-from ._tabular import TabularAgent, schedule_checks
+from ._tabular import STEP_SIZES, TabularAgent, schedule_checks
 
-__all__ = ["SMCLearner", "smc_resample_state"]
+__all__ = ["SMCLearner", "smc_resample_state", "PAPER"]
 
 # slots of the hyperparameter array
-_ALPHA0, _ALPHA_DECAY, _GAMMA, _TAU0, _TAU_DECAY, _SIGMA, _LITERAL, _PARENT_KERNEL, _LOW, _HIGH = range(10)
+(
+    _ALPHA0, _ALPHA_DECAY, _GAMMA, _TAU0, _TAU_DECAY, _SIGMA, _LITERAL, _PARENT_KERNEL, _LOW, _HIGH,
+    _PER_VISIT, _CHILD_VISITS, _TEMPERING, _ESS_TARGET, _ESS_DECAY, _MIN_VISITS, _UNIFORM_AFTER,
+    _MIN_WIDTH, _INTERPOLATE,
+) = range(19)  # fmt: skip
 
 WEIGHT_UPDATES = ("boltzmann", "literal")
 MOVE_KERNELS = ("parent", "resampled")
+TEMPERATURES = ("schedule", "ess")
+RESAMPLED_WEIGHTS = ("boltzmann", "uniform")
+CHILD_VALUES = ("parent", "interpolate")
+GREEDY = ("weight", "value")
+
+#: The settings of the paper's agent (Table 2 and the readings of session 1): ``SMCLearner.paper``.
+PAPER = dict(
+    alpha0=0.5,
+    alpha_decay=0.01,
+    gamma=0.99,
+    tau0=25.0,
+    tau_decay=0.0005,
+    sigma=0.95,
+    weight_update="boltzmann",
+    move_kernel="parent",
+    step_size="trial",
+    child_visits=0.0,
+    temperature="schedule",
+    ess_target=0.5,
+    ess_decay=0.0,
+    resample_min_visits=0,
+    resampled_weights="boltzmann",
+    min_width=0.0,
+    child_value="parent",
+    greedy="weight",
+)
 
 
 @njit(cache=True)
-def smc_resample_state(actions, values, weights, tau, u_comb, u_move, parent_kernel, low, high, scratch, parents):
+def smc_resample_state(
+    actions, values, weights, visits, tau, u_comb, u_move, parent_kernel, low, high, scratch, parents,
+    min_width=0.0, interpolate=False, child_visits=0.0, uniform_weights=False,
+):  # fmt: skip
     """Resample and move the samples of one state (Section 3.3), in place.
 
     Parameters
     ----------
     actions, values, weights : ndarray of float64, shape (N,)
         The state's samples ``A(s)`` (sorted), their values ``Q(s, a_i)`` and normalised weights.
+    visits : ndarray of float64, shape (N,)
+        Updates of each sample so far (the per-visit step sizes); the children's are set to
+        ``child_visits`` times their parent's.
     tau : float
         Temperature of the Boltzmann re-initialisation.
     u_comb : float
@@ -51,47 +91,72 @@ def smc_resample_state(actions, values, weights, tau, u_comb, u_move, parent_ker
         computed on the resampled set, where identical interior copies get an empty kernel.
     low, high : float
         Action bounds.
-    scratch : ndarray of float64, shape (3, N)
+    scratch : ndarray of float64, shape (5, N)
         Work space.
     parents : ndarray of int64, shape (N,)
         Work space; holds the parent of each child on return.
+    min_width : float, default 0
+        Minimum kernel width in action units (:func:`~smc_marl.kernels.widen_kernels`); 0 is Eq. 6.
+    interpolate : bool, default False
+        Children take the value interpolated between the samples around them
+        (:func:`~smc_marl.kernels.interpolated_value`) instead of their parent's.
+    child_visits : float, default 0
+        Fraction of the parent's visit count a child keeps, in ``[0, 1]``.
+    uniform_weights : bool, default False
+        Re-initialise the weights to ``1 / N`` (standard SMC) instead of ``exp(Q / tau) / Z``.
 
     Notes
     -----
     1. systematic resampling of ``N`` children from ``sum_i w_i delta(a - a_i)`` (Eq. 4);
-    2. each child inherits its parent's value;
-    3. each child moves uniformly inside its kernel (Eq. 5-6, truncated to ``[low, high]``);
-    4. the weights are re-initialised with the Boltzmann distribution ``exp(Q / tau)``;
+    2. each child moves uniformly inside its kernel (Eq. 5-6, truncated to ``[low, high]``);
+    3. each child inherits its parent's value (or the interpolated one);
+    4. the weights are re-initialised with the Boltzmann distribution ``exp(Q / tau)`` (or
+       uniformly);
     5. the samples are sorted again by action.
+
+    With the defaults this is the paper's step exactly.
     """
     n = actions.shape[0]
     cum = scratch[0]
     left = scratch[1]
     right = scratch[2]
+    new_a = scratch[3]
+    new_v = scratch[4]
     cumulative_weights(weights, cum)
     systematic_resample(cum, u_comb, parents)
     if parent_kernel:
         uniform_kernel_bounds(actions, low, high, left, right)
+        if min_width > 0.0:
+            widen_kernels(actions, low, high, min_width, left, right)
         for k in range(n):
             p = parents[k]
-            cum[k] = kernel_move(left[p], right[p], u_move[k])  # cum reused as the new actions
-        for k in range(n):
-            weights[k] = values[parents[k]]  # weights reused as the new values
-        for k in range(n):
-            actions[k] = cum[k]
-            values[k] = weights[k]
+            new_a[k] = kernel_move(left[p], right[p], u_move[k])
     else:
         for k in range(n):
-            cum[k] = actions[parents[k]]
-            weights[k] = values[parents[k]]
+            new_a[k] = actions[parents[k]]
+        uniform_kernel_bounds(new_a, low, high, left, right)
+        if min_width > 0.0:
+            widen_kernels(new_a, low, high, min_width, left, right)
         for k in range(n):
-            actions[k] = cum[k]
-            values[k] = weights[k]
-        uniform_kernel_bounds(actions, low, high, left, right)
+            new_a[k] = kernel_move(left[k], right[k], u_move[k])
+    if interpolate:
         for k in range(n):
-            actions[k] = kernel_move(left[k], right[k], u_move[k])
-    boltzmann_weights(values, tau, weights)
-    sort_samples(actions, values, weights)
+            new_v[k] = interpolated_value(actions, values, new_a[k])
+    else:
+        for k in range(n):
+            new_v[k] = values[parents[k]]
+    for k in range(n):
+        weights[k] = child_visits * visits[parents[k]]  # weights reused for the children's counts
+    for k in range(n):
+        actions[k] = new_a[k]
+        values[k] = new_v[k]
+        visits[k] = weights[k]
+    if uniform_weights:
+        for k in range(n):
+            weights[k] = 1.0 / n
+    else:
+        boltzmann_weights(values, tau, weights)
+    sort_samples(actions, values, weights, visits)
 
 
 @njit(cache=True)
@@ -106,22 +171,46 @@ def _smc_greedy(tables, s):
 
 
 @njit(cache=True)
+def _smc_greedy_value(tables, s):
+    return np.argmax(tables[3][s])
+
+
+@njit(cache=True)
 def _smc_action(tables, hp, s, i):
     return tables[0][s, i]
 
 
+@njit(cache=True, inline="always")
+def _minimum(x):
+    m = x[0]
+    for k in range(1, x.shape[0]):
+        if x[k] < m:
+            m = x[k]
+    return m
+
+
 @njit(cache=True)
 def _smc_update(tables, hp, n_trials, s, i, reward, s2, i2, terminal, u):
-    actions, weights, cum, q, scratch, parents = tables
+    actions, weights, cum, q, scratch, parents, visits, fresh, tempering = tables
     n = actions.shape[1]
-    alpha = decayed(hp[_ALPHA0], hp[_ALPHA_DECAY], n_trials)
+    if hp[_PER_VISIT] != 0.0:
+        alpha = decayed(hp[_ALPHA0], hp[_ALPHA_DECAY], visits[s, i])
+    else:
+        alpha = decayed(hp[_ALPHA0], hp[_ALPHA_DECAY], n_trials)
+    visits[s, i] += 1.0
+    fresh[s, i] += 1.0
     tau = decayed(hp[_TAU0], hp[_TAU_DECAY], n_trials)
     # critic (Eq. 1)
     old = q[s, i]
     q[s, i] = td_update(old, sarsa_target(reward, hp[_GAMMA], q[s2, i2], terminal), alpha)
     # actor: importance weights (Eq. 2)
     w = weights[s]
-    if hp[_LITERAL] != 0.0:
+    tempered = hp[_TEMPERING] != 0.0
+    if tempered:
+        target = max(1.0, n * decayed(hp[_ESS_TARGET], hp[_ESS_DECAY], n_trials))
+        b = ess_tempered_weights(q[s], target, tempering[s], scratch[0], w)
+        tempering[s] = b
+    elif hp[_LITERAL] != 0.0:
         dq = scratch[0]
         for j in range(n):
             dq[j] = 0.0
@@ -129,12 +218,24 @@ def _smc_update(tables, hp, n_trials, s, i, reward, s2, i2, terminal, u):
         importance_weight_update(w, dq, tau)
     else:
         boltzmann_weights(q[s], tau, w)
-    # resampling when N_eff / N < sigma (Eq. 3)
+    # resampling when N_eff / N < sigma (Eq. 3), and each sample has been updated often enough
     resampled = effective_sample_size(w) / n < hp[_SIGMA]
+    if resampled and hp[_MIN_VISITS] > 0.0:
+        for j in range(n):
+            if fresh[s, j] < hp[_MIN_VISITS]:
+                resampled = False
+                break
     if resampled:
+        if tempered:  # the re-initialisation's temperature: this state's, in value units
+            spread = _maximum(q[s]) - _minimum(q[s])
+            tau = spread / b if (b > 0.0 and b < np.inf and spread > 0.0) else 1.0
         smc_resample_state(
-            actions[s], q[s], w, tau, u[0], u[2:], hp[_PARENT_KERNEL] != 0.0, hp[_LOW], hp[_HIGH], scratch, parents
-        )
+            actions[s], q[s], w, visits[s], tau, u[0], u[2:], hp[_PARENT_KERNEL] != 0.0, hp[_LOW], hp[_HIGH],
+            scratch, parents, hp[_MIN_WIDTH] * (hp[_HIGH] - hp[_LOW]), hp[_INTERPOLATE] != 0.0,
+            hp[_CHILD_VISITS], hp[_UNIFORM_AFTER] != 0.0,
+        )  # fmt: skip
+        for j in range(n):
+            fresh[s, j] = 0.0
     cumulative_weights(w, cum[s])
     if resampled and (not terminal) and s2 == s:
         i2 = select_by_weight(cum[s], u[1])
@@ -174,6 +275,33 @@ class SMCLearner(TabularAgent):
         ``w_i = exp(Q_i / tau) / Z``. See Notes.
     move_kernel : {"parent", "resampled"}, default "parent"
         Where the kernels of the move come from; see Notes.
+    step_size : {"trial", "visit"}, default "trial"
+        What the ``N`` of ``alpha(N)`` counts: trials (Table 2) or earlier updates of the same
+        sample (:data:`~smc_marl.agents._tabular.STEP_SIZES`).
+    child_visits : float, default 0.0
+        With ``step_size="visit"``: the fraction of its parent's count a child of a resampling
+        keeps, in [0, 1] (0: a fresh count, the full ``alpha0`` again; 1: the parent's).
+    temperature : {"schedule", "ess"}, default "schedule"
+        ``"schedule"``: the weights are Boltzmann at ``tau(N)``. ``"ess"``: each state's temperature
+        is chosen at each update so that the weights' ``N_eff / N`` equals ``ess_target(N) =
+        ess_target / (1 + ess_decay N)`` (at least ``1 / N``): adaptive tempering
+        (:func:`~smc_marl.kernels.ess_tempered_weights`), independent of the units of the
+        rewards. Needs ``weight_update="boltzmann"``; ``tau0``/``tau_decay`` are then unused.
+    ess_target, ess_decay : float, default 0.5, 0.0
+        The tempering target, ``ess_target`` in (0, 1], ``ess_decay >= 0``.
+    resample_min_visits : int, default 0
+        Resample a state only once each of its samples has been updated at least this often since
+        it was drawn (0: whenever ``N_eff / N < sigma``, the paper).
+    resampled_weights : {"boltzmann", "uniform"}, default "boltzmann"
+        The weights after a resampling: ``exp(Q / tau) / Z`` (the paper) or ``1 / N`` (standard SMC).
+    min_width : float, default 0.0
+        Minimum width of the move's kernels as a fraction of the action range, in [0, 1]
+        (:func:`~smc_marl.kernels.widen_kernels`; 0: Eq. 6).
+    child_value : {"parent", "interpolate"}, default "parent"
+        A child's value: its parent's (the paper) or interpolated between the samples around it
+        (:func:`~smc_marl.kernels.interpolated_value`).
+    greedy : {"weight", "value"}, default "weight"
+        The greedy (evaluation) action: the sample of highest weight, or of highest value.
     n_intervals : int or sequence of int, default 10
         Intervals per observation variable.
     seed : int, numpy.random.SeedSequence or None
@@ -247,6 +375,16 @@ class SMCLearner(TabularAgent):
         sigma=0.95,
         weight_update="boltzmann",
         move_kernel="parent",
+        step_size="trial",
+        child_visits=0.0,
+        temperature="schedule",
+        ess_target=0.5,
+        ess_decay=0.0,
+        resample_min_visits=0,
+        resampled_weights="boltzmann",
+        min_width=0.0,
+        child_value="parent",
+        greedy="weight",
         n_intervals=10,
         seed=None,
     ):
@@ -264,13 +402,33 @@ class SMCLearner(TabularAgent):
         self.sigma = check_real("sigma", sigma, 0.0, 1.0, low_open=True)
         self.weight_update = check_choice("weight_update", weight_update, WEIGHT_UPDATES)
         self.move_kernel = check_choice("move_kernel", move_kernel, MOVE_KERNELS)
+        self.step_size = check_choice("step_size", step_size, STEP_SIZES)
+        self.child_visits = check_real("child_visits", child_visits, 0.0, 1.0)
+        self.temperature = check_choice("temperature", temperature, TEMPERATURES)
+        self.ess_target = check_real("ess_target", ess_target, 0.0, 1.0, low_open=True)
+        self.ess_decay = check_real("ess_decay", ess_decay, 0.0)
+        if self.temperature == "ess" and self.weight_update != "boltzmann":
+            raise ValueError(
+                f"temperature='ess' sets the weights from the values; it needs weight_update='boltzmann', "
+                f"got weight_update={weight_update!r}"
+            )
+        self.resample_min_visits = check_int("resample_min_visits", resample_min_visits, 0)
+        self.resampled_weights = check_choice("resampled_weights", resampled_weights, RESAMPLED_WEIGHTS)
+        self.min_width = check_real("min_width", min_width, 0.0, 1.0)
+        self.child_value = check_choice("child_value", child_value, CHILD_VALUES)
+        self.greedy = check_choice("greedy", greedy, GREEDY)
+        if self.greedy == "value":
+            self._greedy_fn = _smc_greedy_value
         self.n_update_uniforms = self.n_samples + 2
         n_s, n = self.n_states, self.n_samples
         actions = np.sort(self.low + (self.high - self.low) * self.rng.random((n_s, n)), axis=1)
         weights = np.full((n_s, n), 1.0 / n)
         cum = np.cumsum(weights, axis=1)
         values = np.zeros((n_s, n))
-        self._tables = (actions, weights, cum, values, np.zeros((3, n)), np.zeros(n, dtype=np.int64))
+        self._tables = (
+            actions, weights, cum, values, np.zeros((5, n)), np.zeros(n, dtype=np.int64),
+            np.zeros((n_s, n)), np.zeros((n_s, n)), np.zeros(n_s),
+        )  # fmt: skip
         self._hp = np.array(
             [
                 self.alpha0,
@@ -283,8 +441,26 @@ class SMCLearner(TabularAgent):
                 1.0 if self.move_kernel == "parent" else 0.0,
                 self.low,
                 self.high,
+                1.0 if self.step_size == "visit" else 0.0,
+                self.child_visits,
+                1.0 if self.temperature == "ess" else 0.0,
+                self.ess_target,
+                self.ess_decay,
+                float(self.resample_min_visits),
+                1.0 if self.resampled_weights == "uniform" else 0.0,
+                self.min_width,
+                1.0 if self.child_value == "interpolate" else 0.0,
             ]
         )
+
+    @classmethod
+    def paper(cls, observation_space, action_space, **overrides):
+        """The agent of the paper: Table 2 and :data:`PAPER`'s readings, with ``overrides`` on top.
+
+        ``SMCLearner.paper(obs_space, act_space, n_samples=5, seed=0)`` is the "SMC 5 samples" of
+        Figure 2 (``smc-marl reproduce boat --variant paper``).
+        """
+        return cls(observation_space, action_space, **dict(PAPER, **overrides))
 
     @property
     def actions(self):
@@ -299,9 +475,24 @@ class SMCLearner(TabularAgent):
         return self._tables[3]
 
     @property
-    def temperature(self) -> float:
-        """The current temperature ``tau(N)``."""
-        return float(decayed(self.tau0, self.tau_decay, self.n_trials))
+    def visits(self):
+        """Updates of each sample since it was drawn (scaled by ``child_visits`` at a resampling), shape (n_states, N)."""
+        return self._tables[6]
+
+    def current_temperature(self, obs=None) -> float:
+        """The temperature now: ``tau(N)`` with ``temperature="schedule"``; with ``"ess"``, that of the
+        cell of ``obs`` at its last update (``inf`` while its values are all equal, 0 if greedy)."""
+        if self.temperature == "schedule":
+            return float(decayed(self.tau0, self.tau_decay, self.n_trials))
+        if obs is None:
+            raise ValueError("with temperature='ess' each cell has its own temperature: pass obs")
+        s = self.discretizer(obs)
+        q = self.values[s]
+        b = float(self._tables[8][s])
+        spread = float(q.max() - q.min())
+        if b == 0.0 or spread == 0.0:
+            return float("inf")
+        return spread / b
 
     def policy(self, obs):
         """The particle policy in the cell of ``obs``: ``(actions, weights)``, copies of shape ``(N,)``."""

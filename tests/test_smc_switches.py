@@ -1,0 +1,268 @@
+"""The switches of SMCLearner beyond the paper: hand-computed expectations, and the paper preset intact."""
+
+import hashlib
+import math
+
+import numpy as np
+import pytest
+from gymnasium import spaces
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+
+from envs import boat_v0
+from smc_marl import SMCLearner, evaluate, train
+from smc_marl.agents.smc import PAPER, _smc_update, smc_resample_state
+from smc_marl.engine import run
+from smc_marl.kernels import effective_sample_size, ess_tempered_weights, interpolated_value, widen_kernels
+
+BOAT = boat_v0.parallel_env()
+O, A = BOAT.observation_space("boat_0"), BOAT.action_space("boat_0")
+ONE_STATE = spaces.Box(0.0, 1.0, (1,))
+UNIT = spaces.Box(-1.0, 1.0, (1,))
+
+
+# ------------------------------------------------------------------------------ the paper preset
+# sha256 of (returns, actions, values, weights) after 5,000 boat trials (agent seed 3, env seed 4),
+# computed with the code of commit e61eb62, before any switch existed (PYTHONPATH=<that checkout>,
+# the same script as this test). The paper preset must keep giving these bits.
+PAPER_DIGESTS = {
+    "smc10": (dict(n_samples=10), "322cf7c5b8812b7df0c72d6fb969f267fc871f131ae9de051ae64bab6ea7d1dc"),
+    "smc5-literal-resampled": (
+        dict(n_samples=5, weight_update="literal", move_kernel="resampled"),
+        "139d074e0c4704a5245050428c873b62d3118f923014fc29e04f79703487c1b2",
+    ),
+}
+
+
+@pytest.mark.parametrize("name", sorted(PAPER_DIGESTS))
+def test_paper_preset_is_bit_identical_to_the_code_before_the_switches(name):
+    kw, digest = PAPER_DIGESTS[name]
+    a = SMCLearner.paper(O, A, seed=3, **kw)
+    r, _ = run(a, boat_v0.engine_env(), 5000, seed=4)
+    h = hashlib.sha256(r.tobytes() + a.actions.tobytes() + a.values.tobytes() + a.weights.tobytes()).hexdigest()
+    assert h == digest
+
+
+def test_paper_preset_sets_every_switch_off():
+    a = SMCLearner.paper(O, A, seed=0)
+    for key, value in PAPER.items():
+        assert getattr(a, key) == value
+    assert SMCLearner.paper(O, A, n_samples=5).n_samples == 5
+
+
+# ------------------------------------------------------------------------------ tempering
+def test_tempering_solves_a_three_sample_example_exactly():
+    # d = (q - max) / (max - min) = (-1, -1, 0); e = (x, x, 1) with x = exp(-b);
+    # N_eff = (2x + 1)^2 / (2x^2 + 1) = 2  <=>  4x^2 + 4x + 1 = 4x^2 + 2  <=>  x = 1/4, b = ln 4
+    q = np.array([0.0, 0.0, 1.0])
+    w = np.empty(3)
+    b = ess_tempered_weights(q, 2.0, 1.0, np.empty(3), w)
+    assert b == pytest.approx(math.log(4.0), rel=1e-12)
+    np.testing.assert_allclose(w, [1 / 6, 1 / 6, 2 / 3], rtol=1e-12)
+    assert effective_sample_size(w) == pytest.approx(2.0, rel=1e-12)
+
+
+def test_tempering_does_not_depend_on_the_units_of_the_values():
+    q = np.array([0.3, -1.2, 2.0, 0.9, 1.95])
+    w1, w2 = np.empty(5), np.empty(5)
+    ess_tempered_weights(q, 2.5, 1.0, np.empty(5), w1)
+    ess_tempered_weights(1000.0 * q - 7.0, 2.5, 1.0, np.empty(5), w2)
+    np.testing.assert_allclose(w1, w2, rtol=1e-10)
+
+
+def test_tempering_edge_cases():
+    w = np.empty(4)
+    assert ess_tempered_weights(np.full(4, 3.0), 2.0, 1.0, np.empty(4), w) == 0.0
+    np.testing.assert_array_equal(w, 0.25)  # equal values: uniform
+    b = ess_tempered_weights(np.array([1.0, 5.0, 5.0, 0.0]), 1.5, 1.0, np.empty(4), w)
+    assert b == np.inf  # target at most the number of maxima: uniform over them
+    np.testing.assert_array_equal(w, [0.0, 0.5, 0.5, 0.0])
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    q=arrays(np.float64, st.integers(2, 12), elements=st.floats(-1e3, 1e3)),
+    frac=st.floats(0.0, 1.0),
+    b0=st.floats(0.0, 1e4),
+)
+def test_tempering_hits_its_target(q, frac, b0):
+    n = q.shape[0]
+    m = int(np.sum(q == q.max()))
+    target = m + frac * (n - m)
+    w = np.empty(n)
+    b = ess_tempered_weights(q, target, b0, np.empty(n), w)
+    assert np.all(w >= 0) and w.sum() == pytest.approx(1.0)
+    if m < target < n and q.max() > q.min():
+        assert 0.0 < b < np.inf
+        assert effective_sample_size(w) == pytest.approx(target, rel=1e-9)
+
+
+# ------------------------------------------------------------------------------ step sizes per visit
+def _one_state_agent(**kw):
+    return SMCLearner(ONE_STATE, UNIT, n_intervals=1, seed=0, **kw)
+
+
+def _update(agent, i, reward, u=None):
+    n = agent.n_samples
+    u = np.full(n + 2, 0.5) if u is None else u
+    return _smc_update(agent._tables, agent._hp, agent.counters[0], 0, i, reward, 0, i, True, u)
+
+
+def test_per_visit_step_size_counts_updates_of_the_sample():
+    a = _one_state_agent(n_samples=3, step_size="visit", alpha0=0.5, alpha_decay=1.0, sigma=0.01)
+    a.counters[0] = 10**6  # per trial, alpha would be 5e-7
+    _update(a, 1, 1.0)
+    assert a.values[0, 1] == 0.5  # alpha0 / (1 + 0)
+    _update(a, 1, 1.0)
+    assert a.values[0, 1] == 0.5 + 0.25 * (1.0 - 0.5)  # alpha0 / (1 + 1)
+    _update(a, 2, 1.0)
+    assert a.values[0, 2] == 0.5  # another sample keeps its own count
+    assert a.visits[0].tolist() == [0.0, 2.0, 1.0]
+
+
+def test_per_trial_step_size_is_table_2():
+    a = _one_state_agent(n_samples=3, alpha0=0.5, alpha_decay=1.0, sigma=0.01)
+    a.counters[0] = 3
+    _update(a, 0, 1.0)
+    assert a.values[0, 0] == pytest.approx(0.5 / 4)
+
+
+@pytest.mark.parametrize("child_visits", [0.0, 0.5, 1.0])
+def test_children_of_a_resampling_start_a_fresh_or_partly_fresh_count(child_visits):
+    a = _one_state_agent(n_samples=3, step_size="visit", child_visits=child_visits, sigma=1.0, tau0=0.01)
+    a.visits[0] = [4.0, 6.0, 8.0]
+    _update(a, 2, 10.0)  # sample 2 far ahead: the weights collapse on it, the state resamples
+    parents_visits = 9.0  # its count after this update
+    np.testing.assert_allclose(a.visits[0], child_visits * parents_visits)
+    assert a._tables[7][0].tolist() == [0.0, 0.0, 0.0]  # updates since drawn: all new
+
+
+def test_resampling_waits_for_evidence():
+    a = _one_state_agent(n_samples=3, sigma=1.0, tau0=0.01, resample_min_visits=2)
+    before = a.actions.copy()
+    _update(a, 2, 10.0)
+    np.testing.assert_array_equal(a.actions, before)  # samples 0 and 1 never updated: no resampling
+    _update(a, 0, -1.0)
+    _update(a, 1, -1.0)
+    _update(a, 0, -1.0)
+    _update(a, 1, -1.0)
+    np.testing.assert_array_equal(a.actions, before)  # sample 2 updated once only
+    _update(a, 2, 10.0)
+    assert not np.array_equal(a.actions, before)  # all have two updates: resampled
+
+
+# ------------------------------------------------------------------------------ the move
+def test_minimum_width_moves_coincident_particles_apart_inside_the_bounds():
+    for x, lo, hi in [(0.0, -0.1, 0.1), (1.0, 0.8, 1.0), (-1.0, -1.0, -0.8)]:
+        a = np.full(3, x)
+        q = np.array([1.0, 2.0, 3.0])
+        w = np.full(3, 1 / 3)
+        parents = np.empty(3, dtype=np.int64)
+        smc_resample_state(
+            a, q, w, np.zeros(3), 1.0, 0.5, np.array([0.0, 0.5, 0.999]), True, -1.0, 1.0, np.empty((5, 3)), parents,
+            0.2,
+        )  # fmt: skip
+        assert np.all(a >= -1.0) and np.all(a <= 1.0)
+        assert len(set(a.tolist())) == 3  # apart
+        np.testing.assert_allclose([a.min(), a.max()], [lo + 0.0 * 0.2, lo + 0.999 * 0.2], atol=1e-12)
+        assert hi == pytest.approx(lo + 0.2)
+
+
+def test_widen_kernels_keeps_wide_kernels():
+    a = np.array([-0.5, 0.0, 0.01])
+    left, right = np.array([-1.0, -0.25, 0.005]), np.array([-0.25, 0.005, 0.02])
+    widen_kernels(a, -1.0, 1.0, 0.1, left, right)
+    np.testing.assert_allclose(left, [-1.0, -0.25, 0.01 - 0.05])
+    np.testing.assert_allclose(right, [-0.25, 0.005, 0.01 + 0.05])
+
+
+def test_interpolated_child_values():
+    a = np.array([-1.0, 0.0, 2.0])
+    v = np.array([4.0, 0.0, 1.0])
+    assert interpolated_value(a, v, -2.0) == 4.0
+    assert interpolated_value(a, v, -0.25) == pytest.approx(1.0)
+    assert interpolated_value(a, v, 1.0) == pytest.approx(0.5)
+    assert interpolated_value(a, v, 3.0) == 1.0
+    # the resampling step: parents (1, 2, 2) as in test_smc's hand example, children between them
+    a = np.array([-60.0, 0.0, 30.0])
+    q = np.array([1.0, 2.0, 3.0])
+    w = np.array([0.1, 0.2, 0.7])
+    parents = np.empty(3, dtype=np.int64)
+    smc_resample_state(
+        a, q, w, np.zeros(3), 2.0, 0.5, np.array([0.5, 0.0, 0.75]), True, -90.0, 90.0, np.empty((5, 3)), parents,
+        0.0, True,
+    )  # fmt: skip
+    # children at -7.5, 15, 48.75: values 1 + ..., 2 + 15/30, beyond the last sample 3
+    np.testing.assert_allclose(a, [-7.5, 15.0, 48.75])
+    np.testing.assert_allclose(q, [1.0 + (52.5 / 60.0), 2.5, 3.0])
+
+
+def test_uniform_weights_after_resampling():
+    a = np.array([-60.0, 0.0, 30.0])
+    q = np.array([1.0, 2.0, 3.0])
+    w = np.array([0.1, 0.2, 0.7])
+    parents = np.empty(3, dtype=np.int64)
+    smc_resample_state(
+        a, q, w, np.zeros(3), 2.0, 0.5, np.full(3, 0.5), True, -90.0, 90.0, np.empty((5, 3)), parents,
+        0.0, False, 0.0, True,
+    )  # fmt: skip
+    np.testing.assert_array_equal(w, 1 / 3)
+
+
+def test_greedy_by_value_takes_the_best_valued_sample():
+    a = _one_state_agent(n_samples=4, greedy="value")
+    a.values[0] = [0.0, 3.0, 1.0, 2.0]
+    a.weights[0] = [0.7, 0.1, 0.1, 0.1]
+    assert a.act(np.array([0.5]), greedy=True)[0] == a.actions[0, 1]
+    b = _one_state_agent(n_samples=4)
+    b.values[0] = a.values[0]
+    b.weights[0] = a.weights[0]
+    assert b.act(np.array([0.5]), greedy=True)[0] == b.actions[0, 0]
+
+
+# ------------------------------------------------------------------------------ checks and paths
+@pytest.mark.parametrize(
+    "kw, match",
+    [
+        (dict(step_size="episode"), "step_size"),
+        (dict(child_visits=1.5), "child_visits"),
+        (dict(temperature="adaptive"), "temperature"),
+        (dict(ess_target=0.0), "ess_target"),
+        (dict(ess_decay=-1.0), "ess_decay"),
+        (dict(resample_min_visits=-1), "resample_min_visits"),
+        (dict(resampled_weights="flat"), "resampled_weights"),
+        (dict(min_width=2.0), "min_width"),
+        (dict(child_value="mean"), "child_value"),
+        (dict(greedy="mode"), "greedy"),
+        (dict(temperature="ess", weight_update="literal"), "weight_update"),
+    ],
+)
+def test_bad_switches_are_refused_by_name(kw, match):
+    with pytest.raises(ValueError, match=match):
+        SMCLearner(O, A, **kw)
+
+
+SWITCHES = {
+    "visit": dict(step_size="visit", child_visits=0.25),
+    "ess": dict(temperature="ess", ess_target=0.4, ess_decay=0.01),
+    "min-visits": dict(resample_min_visits=3),
+    "uniform": dict(resampled_weights="uniform"),
+    "min-width": dict(min_width=0.05, move_kernel="resampled"),
+    "interpolate": dict(child_value="interpolate"),
+    "greedy-value": dict(greedy="value"),
+}
+
+
+@pytest.mark.parametrize("name", sorted(SWITCHES))
+def test_engine_equals_pettingzoo_path_for_every_switch(name):
+    kw = dict(SWITCHES[name], n_samples=5)
+    a1 = SMCLearner(O, A, seed=11, **kw)
+    a2 = SMCLearner(O, A, seed=11, **kw)
+    h = train(BOAT, {"boat_0": a1}, 150, seed=4)
+    r, _ = run(a2, boat_v0.engine_env(), 150, seed=4)
+    np.testing.assert_array_equal(h.returns["boat_0"], r)
+    assert all(np.array_equal(x, y) for x, y in zip(a1._tables, a2._tables))
+    he = evaluate(BOAT, {"boat_0": a1}, 10, seed=9)
+    re_, _ = run(a2, boat_v0.engine_env(), 10, seed=9, learn=False)
+    np.testing.assert_array_equal(he.returns["boat_0"], re_)
