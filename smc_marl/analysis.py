@@ -91,12 +91,18 @@ def final_performance(returns, fraction=0.1):
 
 
 def convergence_trial(x, curve, final, level=0.95):
-    """First trial at which a smoothed curve reaches ``level`` of its own improvement.
+    """First trial from which a smoothed curve stays at ``level`` of its own improvement, or NaN.
 
     The threshold is ``curve[0] + level * (final - curve[0])``: 95% of the way from the first
     block's performance to the final performance (rewards can be negative, so "95% of the final
-    performance" is read as 95% of the improvement). A curve that never improves converges at its
-    first block.
+    performance" is read as 95% of the improvement). The curve has converged at the first block
+    from which it never falls below the threshold again. A curve that never improves converges at
+    its first block.
+
+    A curve that declines is not converged: when its peak exceeds its final level by more than
+    ``1 - level`` of the improvement up to the peak (``peak - final > (1 - level) (peak -
+    curve[0])``), the result is NaN. (Counting the first crossing would credit the rise before the
+    peak to a curve that then falls back.)
 
     Parameters
     ----------
@@ -109,11 +115,17 @@ def convergence_trial(x, curve, final, level=0.95):
     """
     curve = np.asarray(curve, dtype=np.float64)
     start = curve[0]
+    peak = curve.max()
+    if peak - final > (1.0 - level) * (peak - start):
+        return float("nan")
     if final <= start:
         return float(x[0])
     threshold = start + level * (final - start)
-    hit = np.flatnonzero(curve >= threshold)
-    return float(x[hit[0]]) if hit.size else float(x[-1])
+    below = np.flatnonzero(curve < threshold)
+    if below.size == 0:
+        return float(x[0])
+    last = below[-1]
+    return float(x[last + 1]) if last + 1 < len(x) else float(x[-1])
 
 
 @dataclass
@@ -127,6 +139,9 @@ class Summary:
     convergence_low: float
     convergence_high: float
     final_per_seed: np.ndarray
+    #: the highest block of the seed-mean curve, and how far the final level is below it
+    peak: float = float("nan")
+    decline: float = float("nan")
 
 
 def summarise(returns, window, fraction=0.1, level=0.95, n_resamples=1000, seed=0):
@@ -147,5 +162,9 @@ def summarise(returns, window, fraction=0.1, level=0.95, n_resamples=1000, seed=
     point = conv(np.arange(r.shape[0]))
     rng = np.random.default_rng(seed)
     boots = np.array([conv(rng.integers(0, r.shape[0], r.shape[0])) for _ in range(n_resamples)])
-    clo, chi = np.quantile(boots, [0.025, 0.975])
-    return Summary(float(fm), float(flo), float(fhi), point, float(clo), float(chi), fin)
+    if np.isnan(point) or np.isnan(boots).mean() > 0.025:
+        clo = chi = float("nan")  # declines in more than 2.5% of the resamples: no CI of a trial count
+    else:
+        clo, chi = np.nanquantile(boots, [0.025, 0.975])
+    peak = float(sm.mean(axis=0).max())
+    return Summary(float(fm), float(flo), float(fhi), point, float(clo), float(chi), fin, peak, peak - float(fm))

@@ -64,6 +64,9 @@ def _parser():
                       help="default: 10 seeds x 20,000 trials (about a minute); full: 20 seeds x 200,000 trials")
     boat.add_argument("--seeds", type=_positive_int, help="runs per configuration (overrides --budget)")
     boat.add_argument("--trials", type=_positive_int, help="trials per run (overrides --budget)")
+    boat.add_argument("--variant", choices=["paper", "improved"], default="paper",
+                      help="paper: Table 2 and the paper's SMC-learning (default); improved: the library's "
+                           "SMC-learning defaults, the baselines with per-visit step sizes")
     boat.add_argument("--seed", type=int, default=0, help="base seed (default 0)")
     boat.add_argument("--workers", type=_positive_int, default=None, help="processes (default: all cores)")
     boat.add_argument("--out", default="results/boat", help="output folder (default results/boat)")
@@ -100,15 +103,22 @@ def _parser():
 
 
 def _reproduce_boat(args):
-    from .reproduction import run_boat, write_outputs
+    from .reproduction import figure2_configs, run_boat, write_outputs
 
     budget = dict(BUDGETS[args.budget])
     if args.seeds:
         budget["seeds"] = args.seeds
     if args.trials:
         budget["trials"] = args.trials
-    res, seconds = run_boat(budget["seeds"], budget["trials"], args.seed, workers=args.workers, progress=not args.quiet)
-    meta = dict(budget, base_seed=args.seed, seconds=round(seconds, 1), command=" ".join(["smc-marl"] + sys.argv[1:]))
+    configs = figure2_configs(args.variant)
+    res, seconds = run_boat(
+        budget["seeds"], budget["trials"], args.seed, workers=args.workers, progress=not args.quiet, configs=configs
+    )
+    meta = dict(
+        budget, variant=args.variant, base_seed=args.seed, seconds=round(seconds, 1),
+        configs={c.label: dict(agent=c.agent, **c.kwargs) for c in configs},
+        command=" ".join(["smc-marl"] + sys.argv[1:]),
+    )  # fmt: skip
     md, _ = write_outputs(res, args.out, meta)
     if not args.quiet:
         print(md)

@@ -457,7 +457,7 @@ def ess_tempered_weights(q, target, b0, d, out):
             lo = b
         else:
             hi = b
-        if abs(g) <= 1e-13 or (hi < np.inf and hi - lo <= 1e-15 * hi):
+        if abs(g) <= 1e-11 or (hi < np.inf and hi - lo <= 1e-15 * hi):
             break
         slope = 2.0 * s1 / s0 - 2.0 * s3 / s2  # d g / d b, < 0
         step = b - g / slope if slope < 0.0 else -1.0

@@ -17,9 +17,10 @@ import numpy as np
 
 from . import agents as _agents
 from .analysis import block_means, bootstrap_mean_ci, summarise
+from .agents.smc import DEFAULTS, PAPER
 from .experiments import seeds_for
 
-__all__ = ["AgentConfig", "FIGURE2", "run_seeds", "run_boat", "write_outputs", "run_seed"]
+__all__ = ["AgentConfig", "FIGURE2", "FIGURE2_IMPROVED", "figure2_configs", "run_seeds", "run_boat", "write_outputs", "run_seed"]
 
 
 @dataclass(frozen=True)
@@ -36,17 +37,37 @@ class AgentConfig:
         return cls(observation_space, action_space, seed=seed, **self.kwargs)
 
 
-#: The eight configurations of Figure 2 (left: SARSA and SMC; right: SMC, tile coding, continuous QL).
-FIGURE2 = (
-    AgentConfig("SARSA 5 actions", "DiscreteSarsa", {"n_actions": 5}),
-    AgentConfig("SARSA 10 actions", "DiscreteSarsa", {"n_actions": 10}),
-    AgentConfig("SARSA 20 actions", "DiscreteSarsa", {"n_actions": 20}),
-    AgentConfig("SARSA 40 actions", "DiscreteSarsa", {"n_actions": 40}),
-    AgentConfig("SMC 5 samples", "SMCLearner", {"n_samples": 5}, "both"),
-    AgentConfig("SMC 10 samples", "SMCLearner", {"n_samples": 10}, "both"),
-    AgentConfig("SARSA tile coding (2 x 2.25 deg)", "TileCodingSarsa", {}, "right"),
-    AgentConfig("Continuous QL 40 actions", "ContinuousQLearning", {"n_actions": 40}, "right"),
-)
+def figure2_configs(variant="paper"):
+    """The eight configurations of Figure 2 (left: SARSA and SMC; right: SMC, tile coding, continuous QL).
+
+    ``variant="paper"``: Table 2 and :data:`smc_marl.agents.smc.PAPER` (the figure as the paper
+    specifies it). ``"improved"``: SMC-learning with the library's defaults
+    (:data:`smc_marl.agents.smc.DEFAULTS`), and every baseline with the one improvement that is not
+    specific to SMC, step sizes per visit of the state-action pair (``step_size="visit"``); the rest
+    is Table 2 for every algorithm.
+    """
+    if variant not in VARIANTS:
+        raise ValueError(f"variant must be one of {list(VARIANTS)}, got {variant!r}")
+    smc = dict(PAPER) if variant == "paper" else dict(DEFAULTS)
+    base = {} if variant == "paper" else {"step_size": "visit"}
+    return (
+        AgentConfig("SARSA 5 actions", "DiscreteSarsa", dict(base, n_actions=5)),
+        AgentConfig("SARSA 10 actions", "DiscreteSarsa", dict(base, n_actions=10)),
+        AgentConfig("SARSA 20 actions", "DiscreteSarsa", dict(base, n_actions=20)),
+        AgentConfig("SARSA 40 actions", "DiscreteSarsa", dict(base, n_actions=40)),
+        AgentConfig("SMC 5 samples", "SMCLearner", dict(smc, n_samples=5), "both"),
+        AgentConfig("SMC 10 samples", "SMCLearner", dict(smc, n_samples=10), "both"),
+        AgentConfig("SARSA tile coding (2 x 2.25 deg)", "TileCodingSarsa", dict(base), "right"),
+        AgentConfig("Continuous QL 40 actions", "ContinuousQLearning", dict(base, n_actions=40), "right"),
+    )
+
+
+VARIANTS = ("paper", "improved")
+
+#: Figure 2 as the paper specifies it.
+FIGURE2 = figure2_configs("paper")
+#: Figure 2 with the improved SMC-learning and per-visit step sizes for the baselines.
+FIGURE2_IMPROVED = figure2_configs("improved")
 
 
 def run_seed(config, index, trials, base_seed=0, env_kwargs=None, agent_overrides=None):
@@ -112,16 +133,23 @@ def default_window(trials):
 def table(results, window, n_resamples=1000):
     """Markdown table of final performance and convergence time, with 95% bootstrap CIs."""
     lines = [
-        "| algorithm | final performance (mean of last 10% of trials) [95% CI] | convergence (trials to 95% of own improvement) [95% CI] |",
-        "|---|---|---|",
+        "| algorithm | final performance (mean of last 10% of trials) [95% CI] | peak of the mean curve | "
+        "peak - final | convergence (trials until it stays at 95% of own improvement) [95% CI] |",
+        "|---|---|---|---|---|",
     ]
     summaries = {}
     for label, r in results.items():
         s = summarise(r, window, n_resamples=n_resamples)
         summaries[label] = s
+        if np.isnan(s.convergence):
+            conv = "not converged (declines)"
+        elif np.isnan(s.convergence_low):
+            conv = f"{s.convergence:.0f} [CI: declines in some resamples]"
+        else:
+            conv = f"{s.convergence:.0f} [{s.convergence_low:.0f}, {s.convergence_high:.0f}]"
         lines.append(
-            f"| {label} | {s.final_mean:.2f} [{s.final_low:.2f}, {s.final_high:.2f}] | "
-            f"{s.convergence:.0f} [{s.convergence_low:.0f}, {s.convergence_high:.0f}] |"
+            f"| {label} | {s.final_mean:.2f} [{s.final_low:.2f}, {s.final_high:.2f}] | {s.peak:.2f} | "
+            f"{s.decline:.2f} | {conv} |"
         )
     return "\n".join(lines) + "\n", summaries
 
@@ -181,3 +209,49 @@ def load_returns(path):
     with np.load(path, allow_pickle=False) as z:
         labels = [str(x) for x in z["labels"]]
         return {lab: z[f"returns_{k}"] for k, lab in enumerate(labels)}
+
+
+def start_point_success(agent, episodes=100, seed=0, env_kwargs=None):
+    """Success (reaching the quay: a return of ``success_reward``, +10) of a trained boat agent from each start point.
+
+    Parameters
+    ----------
+    agent : TabularAgent
+        A trained agent; it is not changed (copies are run).
+    episodes : int, default 100
+        Trials of the training policy from each start point.
+    seed : int
+        Seeds the env generators of these trials.
+
+    Returns
+    -------
+    starts : ndarray, shape (n_starts,)
+        The start points ``y``.
+    greedy : ndarray of bool, shape (n_starts,)
+        Whether the greedy policy (one deterministic trial, no learning) reaches the quay.
+    training : ndarray, shape (n_starts,)
+        The fraction of ``episodes`` trials of the training policy (drawing its actions and
+        learning as in training, on a copy of the agent) that reach the quay.
+    """
+    import tempfile
+
+    from envs import boat_v0
+
+    from .engine import run
+
+    env_kwargs = dict(env_kwargs or {})
+    starts = np.asarray(env_kwargs.pop("start_points", boat_v0.DEFAULT_START_POINTS), dtype=np.float64)
+    quay = float(env_kwargs.get("success_reward", 10.0))
+    greedy = np.zeros(starts.shape[0], dtype=bool)
+    training = np.zeros(starts.shape[0])
+    with tempfile.TemporaryDirectory() as tmp:
+        path = os.path.join(tmp, "agent")
+        agent.save(path)
+        for k, y in enumerate(starts):
+            eng = boat_v0.engine_env(start_points=[y], **env_kwargs)
+            copy = type(agent).load(path)
+            r, _ = run(copy, eng, 1, seed=seed, learn=False)
+            greedy[k] = r[0] >= quay
+            r, _ = run(copy, eng, episodes, seed=seed)
+            training[k] = np.mean(r >= quay)
+    return starts, greedy, training

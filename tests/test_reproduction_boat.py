@@ -1,6 +1,9 @@
 """The paper's boat claims (Section 4.1, Figure 2) at a reduced budget, with CIs over seeds.
 
-One session-scoped run: 7 of Figure 2's configurations (continuous Q-learning is not needed by
+Two variants (``smc_marl.reproduction.figure2_configs``): the paper's, and the improved SMC-learning
+(the library's defaults) against the baselines with per-visit step sizes.
+
+Paper variant: one module-scoped run of 7 of Figure 2's configurations (continuous Q-learning is not needed by
 any assertion) x 10 seeds x 100,000 trials on the compiled engine, Table 2's hyperparameters and
 the env's documented defaults; about a minute on 2 cores. Each assertion compares paired runs (run k
 of every configuration shares its env seed) through a 95% percentile-bootstrap CI of the mean
@@ -14,11 +17,12 @@ them with the full-scale evidence (docs/boat/).
 import numpy as np
 import pytest
 
-from smc_marl.analysis import bootstrap_mean_ci, final_performance
-from smc_marl.reproduction import FIGURE2, run_seeds
+from smc_marl.analysis import block_means, bootstrap_mean_ci, final_performance
+from smc_marl.reproduction import FIGURE2, FIGURE2_IMPROVED, run_seeds
 
 SEEDS = 10
 TRIALS = 100_000
+IMPROVED_TRIALS = 50_000
 
 
 @pytest.fixture(scope="module")
@@ -71,3 +75,45 @@ def test_smc_improves_on_its_first_trials(runs):
         r = runs[f"SMC {n} samples"]
         low, _ = _ci_of_difference(final_performance(r), r[:, : TRIALS // 10].mean(axis=1))
         assert low > 2.0
+
+
+# ------------------------------------------------------------------------------ the improved agent
+# 10 seeds x 50,000 trials of every configuration but continuous Q-learning (which this variant
+# does not beat: it is level with it, docs/boat/improved/; nothing is asserted about it), about
+# half a minute on 2 cores.
+
+
+@pytest.fixture(scope="module")
+def improved():
+    configs = [c for c in FIGURE2_IMPROVED if c.agent != "ContinuousQLearning"]
+    return run_seeds(configs, SEEDS, IMPROVED_TRIALS, base_seed=0, progress=False)
+
+
+@pytest.mark.parametrize(
+    "baseline",
+    ["SARSA 5 actions", "SARSA 10 actions", "SARSA 20 actions", "SARSA 40 actions", "SARSA tile coding (2 x 2.25 deg)"],
+)
+def test_improved_smc10_beats_the_baselines_with_per_visit_step_sizes(improved, baseline):
+    low, _ = _ci_of_difference(final_performance(improved["SMC 10 samples"]), final_performance(improved[baseline]))
+    assert low > 0
+
+
+def test_improved_smc10_beats_the_papers_smc10_in_half_the_trials(improved, runs):
+    new = final_performance(improved["SMC 10 samples"])
+    old = final_performance(runs["SMC 10 samples"])  # after 100,000 trials
+    low, _ = _ci_of_difference(new, old)
+    assert low > 3.0
+
+
+def test_improved_smc10_does_not_decline(improved):
+    """Its final level is within 0.5 of the peak of its seed-mean curve (1% windows)."""
+    r = improved["SMC 10 samples"]
+    _, sm = block_means(r, IMPROVED_TRIALS // 100)
+    assert sm.mean(axis=0).max() - final_performance(r).mean() < 0.5
+
+
+def test_improved_smc10_beats_improved_smc5(improved):
+    low, _ = _ci_of_difference(
+        final_performance(improved["SMC 10 samples"]), final_performance(improved["SMC 5 samples"])
+    )
+    assert low > 0

@@ -152,6 +152,34 @@ def test_resampling_waits_for_evidence():
     assert not np.array_equal(a.actions, before)  # all have two updates: resampled
 
 
+def test_weighted_gate_waits_only_for_samples_of_nonzero_weight():
+    # tau0 = 1e-3: a sharp Boltzmann policy, the weights of the worse samples underflow to 0
+    a = _one_state_agent(n_samples=3, sigma=1.0, tau0=1e-3, resample_min_visits=2, resample_gate="weighted")
+    before = a.actions.copy()
+    _update(a, 2, 10.0)
+    np.testing.assert_array_equal(a.actions, before)  # the weighted sample has one update only
+    assert a.weights[0].tolist() == [0.0, 0.0, 1.0]
+    _update(a, 2, 10.0)
+    assert not np.array_equal(a.actions, before)  # two updates of the only weighted sample: resampled
+
+
+def test_keep_best_keeps_the_best_sample_in_place():
+    a = np.array([-60.0, 0.0, 30.0])
+    q = np.array([1.0, 2.0, 3.0])
+    w = np.array([0.1, 0.2, 0.7])
+    visits = np.array([5.0, 6.0, 7.0])
+    parents = np.empty(3, dtype=np.int64)
+    smc_resample_state(
+        a, q, w, visits, 2.0, 0.5, np.array([0.5, 0.0, 0.75]), True, -90.0, 90.0, np.empty((5, 3)), parents,
+        0.0, False, 0.0, False, True,
+    )  # fmt: skip
+    # parents (1, 2, 2): the first child of sample 2 (best value) stays at 30 with its count; the
+    # other moves in K_3 = [15, 60] to 48.75; the child of sample 1 to -7.5
+    np.testing.assert_allclose(a, [-7.5, 30.0, 48.75])
+    np.testing.assert_allclose(q, [2.0, 3.0, 3.0])
+    np.testing.assert_allclose(visits, [0.0, 7.0, 0.0])
+
+
 # ------------------------------------------------------------------------------ the move
 def test_minimum_width_moves_coincident_particles_apart_inside_the_bounds():
     for x, lo, hi in [(0.0, -0.1, 0.1), (1.0, 0.8, 1.0), (-1.0, -1.0, -0.8)]:
@@ -235,6 +263,8 @@ def test_greedy_by_value_takes_the_best_valued_sample():
         (dict(min_width=2.0), "min_width"),
         (dict(child_value="mean"), "child_value"),
         (dict(greedy="mode"), "greedy"),
+        (dict(resample_gate="some"), "resample_gate"),
+        (dict(keep_best=2), "keep_best"),
         (dict(temperature="ess", weight_update="literal"), "weight_update"),
     ],
 )
@@ -251,6 +281,7 @@ SWITCHES = {
     "min-width": dict(min_width=0.05, move_kernel="resampled"),
     "interpolate": dict(child_value="interpolate"),
     "greedy-value": dict(greedy="value"),
+    "gate-keep-best": dict(resample_min_visits=2, resample_gate="weighted", keep_best=True),
 }
 
 
@@ -266,3 +297,17 @@ def test_engine_equals_pettingzoo_path_for_every_switch(name):
     he = evaluate(BOAT, {"boat_0": a1}, 10, seed=9)
     re_, _ = run(a2, boat_v0.engine_env(), 10, seed=9, learn=False)
     np.testing.assert_array_equal(he.returns["boat_0"], re_)
+
+
+def test_checkpoint_of_a_greedy_tempered_agent_round_trips(tmp_path):
+    # ess_target -> 1 / N makes the tempering greedy (its solution is infinite): the checkpoint
+    # stores a finite sentinel and the loaded agent continues identically
+    a = SMCLearner(O, A, seed=5, ess_target=0.05)
+    run(a, boat_v0.engine_env(), 300, seed=1)
+    assert np.any(a._tables[8] >= 1e300)
+    a.save(tmp_path / "ck")
+    b = SMCLearner.load(tmp_path / "ck")
+    r1, _ = run(a, boat_v0.engine_env(), 50, seed=2)
+    r2, _ = run(b, boat_v0.engine_env(), 50, seed=2)
+    np.testing.assert_array_equal(r1, r2)
+    assert b.current_temperature(np.array([100.0, 100.0])) >= 0.0

@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import inspect
+
 import numpy as np
 from numba import njit
 
-from .._validation import check_choice, check_int, check_real
+from .._validation import check_choice, check_flag, check_int, check_real
 from ..kernels import (
     _maximum,
     boltzmann_weights,
@@ -26,14 +28,17 @@ from ..kernels import (
 from ..schedules import decayed
 from ._tabular import STEP_SIZES, TabularAgent, schedule_checks
 
-__all__ = ["SMCLearner", "smc_resample_state", "PAPER"]
+__all__ = ["SMCLearner", "smc_resample_state", "PAPER", "DEFAULTS"]
 
 # slots of the hyperparameter array
 (
     _ALPHA0, _ALPHA_DECAY, _GAMMA, _TAU0, _TAU_DECAY, _SIGMA, _LITERAL, _PARENT_KERNEL, _LOW, _HIGH,
     _PER_VISIT, _CHILD_VISITS, _TEMPERING, _ESS_TARGET, _ESS_DECAY, _MIN_VISITS, _UNIFORM_AFTER,
-    _MIN_WIDTH, _INTERPOLATE,
-) = range(19)  # fmt: skip
+    _MIN_WIDTH, _INTERPOLATE, _GATE_WEIGHTED, _KEEP_BEST, _ESS_PER_VISIT,
+) = range(22)  # fmt: skip
+
+#: the stored tempering solution of a state whose weights are greedy (the solver returns inf)
+_GREEDY_B = 1e300
 
 WEIGHT_UPDATES = ("boltzmann", "literal")
 MOVE_KERNELS = ("parent", "resampled")
@@ -41,6 +46,7 @@ TEMPERATURES = ("schedule", "ess")
 RESAMPLED_WEIGHTS = ("boltzmann", "uniform")
 CHILD_VALUES = ("parent", "interpolate")
 GREEDY = ("weight", "value")
+RESAMPLE_GATES = ("all", "weighted")
 
 #: The settings of the paper's agent (Table 2 and the readings of session 1): ``SMCLearner.paper``.
 PAPER = dict(
@@ -57,7 +63,10 @@ PAPER = dict(
     temperature="schedule",
     ess_target=0.5,
     ess_decay=0.0,
+    ess_schedule="trial",
     resample_min_visits=0,
+    resample_gate="all",
+    keep_best=False,
     resampled_weights="boltzmann",
     min_width=0.0,
     child_value="parent",
@@ -68,7 +77,7 @@ PAPER = dict(
 @njit(cache=True)
 def smc_resample_state(
     actions, values, weights, visits, tau, u_comb, u_move, parent_kernel, low, high, scratch, parents,
-    min_width=0.0, interpolate=False, child_visits=0.0, uniform_weights=False,
+    min_width=0.0, interpolate=False, child_visits=0.0, uniform_weights=False, keep_best=False,
 ):  # fmt: skip
     """Resample and move the samples of one state (Section 3.3), in place.
 
@@ -104,6 +113,9 @@ def smc_resample_state(
         Fraction of the parent's visit count a child keeps, in ``[0, 1]``.
     uniform_weights : bool, default False
         Re-initialise the weights to ``1 / N`` (standard SMC) instead of ``exp(Q / tau) / Z``.
+    keep_best : bool, default False
+        The first child of the highest-valued sample (if it has one) is not moved and keeps that
+        sample's value and visit count (elitism): a resampling cannot lose the best action found.
 
     Notes
     -----
@@ -147,6 +159,14 @@ def smc_resample_state(
             new_v[k] = values[parents[k]]
     for k in range(n):
         weights[k] = child_visits * visits[parents[k]]  # weights reused for the children's counts
+    if keep_best:
+        best = np.argmax(values)
+        for k in range(n):
+            if parents[k] == best:
+                new_a[k] = actions[best]
+                new_v[k] = values[best]
+                weights[k] = visits[best]
+                break
     for k in range(n):
         actions[k] = new_a[k]
         values[k] = new_v[k]
@@ -191,7 +211,7 @@ def _minimum(x):
 
 @njit(cache=True)
 def _smc_update(tables, hp, n_trials, s, i, reward, s2, i2, terminal, u):
-    actions, weights, cum, q, scratch, parents, visits, fresh, tempering = tables
+    actions, weights, cum, q, scratch, parents, visits, fresh, tempering, state_visits = tables
     n = actions.shape[1]
     if hp[_PER_VISIT] != 0.0:
         alpha = decayed(hp[_ALPHA0], hp[_ALPHA_DECAY], visits[s, i])
@@ -199,6 +219,7 @@ def _smc_update(tables, hp, n_trials, s, i, reward, s2, i2, terminal, u):
         alpha = decayed(hp[_ALPHA0], hp[_ALPHA_DECAY], n_trials)
     visits[s, i] += 1.0
     fresh[s, i] += 1.0
+    state_visits[s] += 1.0
     tau = decayed(hp[_TAU0], hp[_TAU_DECAY], n_trials)
     # critic (Eq. 1)
     old = q[s, i]
@@ -207,9 +228,10 @@ def _smc_update(tables, hp, n_trials, s, i, reward, s2, i2, terminal, u):
     w = weights[s]
     tempered = hp[_TEMPERING] != 0.0
     if tempered:
-        target = max(1.0, n * decayed(hp[_ESS_TARGET], hp[_ESS_DECAY], n_trials))
+        count = state_visits[s] if hp[_ESS_PER_VISIT] != 0.0 else n_trials
+        target = max(1.0, n * decayed(hp[_ESS_TARGET], hp[_ESS_DECAY], count))
         b = ess_tempered_weights(q[s], target, tempering[s], scratch[0], w)
-        tempering[s] = b
+        tempering[s] = min(b, _GREEDY_B)  # finite (checkpoints hold finite numbers only)
     elif hp[_LITERAL] != 0.0:
         dq = scratch[0]
         for j in range(n):
@@ -222,17 +244,17 @@ def _smc_update(tables, hp, n_trials, s, i, reward, s2, i2, terminal, u):
     resampled = effective_sample_size(w) / n < hp[_SIGMA]
     if resampled and hp[_MIN_VISITS] > 0.0:
         for j in range(n):
-            if fresh[s, j] < hp[_MIN_VISITS]:
+            if fresh[s, j] < hp[_MIN_VISITS] and (hp[_GATE_WEIGHTED] == 0.0 or w[j] > 0.0):
                 resampled = False
                 break
     if resampled:
         if tempered:  # the re-initialisation's temperature: this state's, in value units
             spread = _maximum(q[s]) - _minimum(q[s])
-            tau = spread / b if (b > 0.0 and b < np.inf and spread > 0.0) else 1.0
+            tau = spread / b if (b > 0.0 and b < _GREEDY_B and spread > 0.0) else 1.0
         smc_resample_state(
             actions[s], q[s], w, visits[s], tau, u[0], u[2:], hp[_PARENT_KERNEL] != 0.0, hp[_LOW], hp[_HIGH],
             scratch, parents, hp[_MIN_WIDTH] * (hp[_HIGH] - hp[_LOW]), hp[_INTERPOLATE] != 0.0,
-            hp[_CHILD_VISITS], hp[_UNIFORM_AFTER] != 0.0,
+            hp[_CHILD_VISITS], hp[_UNIFORM_AFTER] != 0.0, hp[_KEEP_BEST] != 0.0,
         )  # fmt: skip
         for j in range(n):
             fresh[s, j] = 0.0
@@ -287,11 +309,19 @@ class SMCLearner(TabularAgent):
         ess_target / (1 + ess_decay N)`` (at least ``1 / N``): adaptive tempering
         (:func:`~smc_marl.kernels.ess_tempered_weights`), independent of the units of the
         rewards. Needs ``weight_update="boltzmann"``; ``tau0``/``tau_decay`` are then unused.
-    ess_target, ess_decay : float, default 0.5, 0.0
+    ess_target, ess_decay : float, default 0.5, 1e-3
         The tempering target, ``ess_target`` in (0, 1], ``ess_decay >= 0``.
+    ess_schedule : {"trial", "visit"}, default "visit"
+        What the ``N`` of ``ess_target(N)`` counts: trials, or updates of the state so far.
     resample_min_visits : int, default 0
         Resample a state only once each of its samples has been updated at least this often since
         it was drawn (0: whenever ``N_eff / N < sigma``, the paper).
+    resample_gate : {"all", "weighted"}, default "all"
+        Which samples need ``resample_min_visits`` updates: all of them, or those of non-zero
+        weight (under a greedy policy only the best, so that the state keeps resampling around it).
+    keep_best : bool, default False
+        At a resampling, one child of the highest-valued sample stays where it is with its value
+        and count (elitism), so that the best action found is never lost.
     resampled_weights : {"boltzmann", "uniform"}, default "boltzmann"
         The weights after a resampling: ``exp(Q / tau) / Z`` (the paper) or ``1 / N`` (standard SMC).
     min_width : float, default 0.0
@@ -375,16 +405,19 @@ class SMCLearner(TabularAgent):
         sigma=0.95,
         weight_update="boltzmann",
         move_kernel="parent",
-        step_size="trial",
+        step_size="visit",
         child_visits=0.0,
-        temperature="schedule",
+        temperature="ess",
         ess_target=0.5,
-        ess_decay=0.0,
-        resample_min_visits=0,
-        resampled_weights="boltzmann",
-        min_width=0.0,
+        ess_decay=1e-3,
+        ess_schedule="visit",
+        resample_min_visits=10,
+        resample_gate="all",
+        keep_best=False,
+        resampled_weights="uniform",
+        min_width=0.02,
         child_value="parent",
-        greedy="weight",
+        greedy="value",
         n_intervals=10,
         seed=None,
     ):
@@ -407,12 +440,15 @@ class SMCLearner(TabularAgent):
         self.temperature = check_choice("temperature", temperature, TEMPERATURES)
         self.ess_target = check_real("ess_target", ess_target, 0.0, 1.0, low_open=True)
         self.ess_decay = check_real("ess_decay", ess_decay, 0.0)
+        self.ess_schedule = check_choice("ess_schedule", ess_schedule, STEP_SIZES)
         if self.temperature == "ess" and self.weight_update != "boltzmann":
             raise ValueError(
                 f"temperature='ess' sets the weights from the values; it needs weight_update='boltzmann', "
                 f"got weight_update={weight_update!r}"
             )
         self.resample_min_visits = check_int("resample_min_visits", resample_min_visits, 0)
+        self.resample_gate = check_choice("resample_gate", resample_gate, RESAMPLE_GATES)
+        self.keep_best = bool(check_flag("keep_best", keep_best))
         self.resampled_weights = check_choice("resampled_weights", resampled_weights, RESAMPLED_WEIGHTS)
         self.min_width = check_real("min_width", min_width, 0.0, 1.0)
         self.child_value = check_choice("child_value", child_value, CHILD_VALUES)
@@ -427,7 +463,7 @@ class SMCLearner(TabularAgent):
         values = np.zeros((n_s, n))
         self._tables = (
             actions, weights, cum, values, np.zeros((5, n)), np.zeros(n, dtype=np.int64),
-            np.zeros((n_s, n)), np.zeros((n_s, n)), np.zeros(n_s),
+            np.zeros((n_s, n)), np.zeros((n_s, n)), np.zeros(n_s), np.zeros(n_s),
         )  # fmt: skip
         self._hp = np.array(
             [
@@ -450,6 +486,9 @@ class SMCLearner(TabularAgent):
                 1.0 if self.resampled_weights == "uniform" else 0.0,
                 self.min_width,
                 1.0 if self.child_value == "interpolate" else 0.0,
+                1.0 if self.resample_gate == "weighted" else 0.0,
+                1.0 if self.keep_best else 0.0,
+                1.0 if self.ess_schedule == "visit" else 0.0,
             ]
         )
 
@@ -492,9 +531,13 @@ class SMCLearner(TabularAgent):
         spread = float(q.max() - q.min())
         if b == 0.0 or spread == 0.0:
             return float("inf")
-        return spread / b
+        return 0.0 if b >= _GREEDY_B else spread / b
 
     def policy(self, obs):
         """The particle policy in the cell of ``obs``: ``(actions, weights)``, copies of shape ``(N,)``."""
         s = self.discretizer(obs)
         return self.actions[s].copy(), self.weights[s].copy()
+
+
+#: The library's defaults for the settings that :data:`PAPER` fixes (read from the signature).
+DEFAULTS = {k: p.default for k, p in inspect.signature(SMCLearner.__init__).parameters.items() if k in PAPER}

@@ -1,0 +1,109 @@
+"""Success of the greedy and the training policy of trained boat agents, from every start point.
+
+Each configuration learns for ``--trials`` trials on the boat (the compiled engine, the seeds of
+Figure 2's runs), then :func:`smc_marl.reproduction.start_point_success` measures, from each of the
+ten start points, whether the greedy policy (one deterministic trial) reaches the quay, and the
+fraction of ``--episodes`` trials of the training policy (on a copy that goes on learning) that do.
+Writes ``{out}/greedy.md`` (and prints it)::
+
+    python examples/boat_greedy.py --seeds 10 --trials 200000 --jobs 2 --out docs/boat
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+
+import numpy as np
+
+sys.path.insert(0, os.path.abspath(os.path.join(os.path.dirname(__file__), "..")))
+
+
+@dataclass(frozen=True)
+class Args:
+    """The script's settings (``--name`` on the command line)."""
+
+    #: runs per configuration (Figure 2's seeds 0..seeds-1)
+    seeds: int = 10
+    #: learning trials per run
+    trials: int = 200_000
+    #: trials of the training policy from each start point
+    episodes: int = 100
+    #: worker processes
+    jobs: int = 1
+    #: output folder
+    out: str = "results/boat"
+
+
+def configs():
+    """``[(label, agent class, keyword arguments)]``: the paper's and the improved SMC, and the best baselines."""
+    from smc_marl.agents.smc import DEFAULTS, PAPER
+
+    return [
+        ("SMC 10 paper", "SMCLearner", dict(PAPER, n_samples=10)),
+        ("SMC 10 defaults", "SMCLearner", dict(DEFAULTS, n_samples=10)),
+        ("SARSA 10 (trial)", "DiscreteSarsa", dict(n_actions=10)),
+        ("Continuous QL 40 (trial)", "ContinuousQLearning", dict(n_actions=40)),
+        ("Continuous QL 40 (visit)", "ContinuousQLearning", dict(n_actions=40, step_size="visit")),
+    ]
+
+
+def run_one(job):
+    from smc_marl.reproduction import AgentConfig, run_seed, start_point_success
+
+    label, cls_name, kwargs, index, trials, episodes = job
+    from envs import boat_v0
+
+    from smc_marl.engine import run
+    from smc_marl.experiments import seeds_for
+
+    env = boat_v0.parallel_env()
+    agent_seed, env_seed = seeds_for(0, index)
+    agent = AgentConfig(label, cls_name, kwargs).make(env.observation_space("boat_0"), env.action_space("boat_0"), agent_seed)
+    returns, _ = run(agent, boat_v0.engine_env(), trials, seed=env_seed)
+    starts, greedy, training = start_point_success(agent, episodes=episodes, seed=index)
+    last = returns[-trials // 10 :]
+    return starts, greedy, training, float(np.mean(last >= 10.0))
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    for name, default in Args().__dict__.items():
+        p.add_argument(f"--{name}", type=type(default), default=default)
+    args = Args(**vars(p.parse_args(argv)))
+    jobs = [(lab, cls, kw, k, args.trials, args.episodes) for lab, cls, kw in configs() for k in range(args.seeds)]
+    t0 = time.perf_counter()
+    if args.jobs > 1:
+        with ProcessPoolExecutor(args.jobs) as ex:
+            res = list(ex.map(run_one, jobs))
+    else:
+        res = [run_one(j) for j in jobs]
+    by = {}
+    for j, r in zip(jobs, res):
+        by.setdefault(j[0], []).append(r)
+    starts = res[0][0]
+    head = "| configuration | policy | " + " | ".join(f"y={y:g}" for y in starts) + " | all starts |"
+    lines = [head, "|---|---|" + "---|" * (len(starts) + 1)]
+    for lab, rs in by.items():
+        g = np.mean([r[1] for r in rs], axis=0)
+        t = np.mean([r[2] for r in rs], axis=0)
+        lines.append(f"| {lab} | greedy | " + " | ".join(f"{x:.1f}" for x in g) + f" | {g.mean():.2f} |")
+        lines.append(f"| {lab} | training | " + " | ".join(f"{x:.2f}" for x in t) + f" | {t.mean():.2f} |")
+    md = (
+        f"Fraction of runs whose greedy policy reaches the quay (+10) from each start point, and mean fraction of "
+        f"{args.episodes} trials of the training policy that do, after {args.trials} learning trials; {args.seeds} "
+        f"seeds. Command: python examples/boat_greedy.py {' '.join(argv if argv is not None else sys.argv[1:])} "
+        f"({time.perf_counter() - t0:.0f} s).\n\n" + "\n".join(lines) + "\n"
+    )
+    os.makedirs(args.out, exist_ok=True)
+    with open(os.path.join(args.out, "greedy.md"), "w") as f:
+        f.write(md)
+    print(md)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,55 @@
+"""The defaults learn the same policy in any reward unit; the paper's schedules do not."""
+
+import numpy as np
+import pytest
+
+from envs import bandit_v0, boat_v0
+from smc_marl import SMCLearner
+from smc_marl.engine import run
+
+SCALES = (0.01, 1.0, 100.0)
+
+
+def _bandit_run(task, scale, seed, trials=3000, **kw):
+    env = bandit_v0.parallel_env(task=task, scale=scale)
+    a = SMCLearner(env.observation_space("agent_0"), env.action_space("agent_0"), n_intervals=1, seed=seed, **kw)
+    r, _ = run(a, bandit_v0.engine_env(task=task, scale=scale), trials, seed=seed + 10)
+    return r / scale, a
+
+
+@pytest.mark.parametrize("task", ["narrow", "two_peaks"])
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_defaults_learn_the_same_policy_at_every_reward_scale(task, seed):
+    runs = [_bandit_run(task, scale, seed) for scale in SCALES]
+    r1, a1 = runs[1]
+    for r, a in runs:
+        np.testing.assert_array_equal(a.actions, a1.actions)  # the same particles, bit for bit
+        np.testing.assert_allclose(r, r1, rtol=0, atol=1e-12)  # the same returns in units of the optimum
+    if task == "narrow":
+        assert r1[-300:].mean() > 0.9  # and the policy is good: within 10% of the optimum on average
+
+
+def test_the_papers_schedules_depend_on_the_reward_scale():
+    # tau0 = 25 is in reward units: at 0.01 the weights stay uniform and the prior draws stay put
+    # (spread over most of [-1, 1]); at 1000 the particles collapse onto one point
+    from smc_marl.agents.smc import PAPER
+
+    spread = {}
+    for scale in (0.01, 1000.0):
+        _, a = _bandit_run("narrow", scale, 0, trials=2000, **PAPER)
+        spread[scale] = np.ptp(a.actions)
+    assert spread[0.01] > 0.5 and spread[1000.0] < 0.01, spread
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_defaults_on_the_boat_at_every_reward_scale(seed):
+    out = []
+    for scale in SCALES:
+        kw = dict(success_reward=10.0 * scale, failure_reward=-10.0 * scale)
+        env = boat_v0.parallel_env(**kw)
+        a = SMCLearner(env.observation_space("boat_0"), env.action_space("boat_0"), seed=seed)
+        r, _ = run(a, boat_v0.engine_env(**kw), 5000, seed=seed + 10)
+        out.append((r / scale, a.actions.copy()))
+    for r, actions in out:
+        np.testing.assert_allclose(r, out[1][0], rtol=0, atol=1e-12)
+        np.testing.assert_array_equal(actions, out[1][1])
