@@ -2,10 +2,11 @@
 
 Every configuration runs over seeds on every domain, on the compiled engine:
 
-* ``boat``: the boat of Section 4.1 (Table 2 elsewhere), ``--boat-trials`` trials;
-* ``minigolf``: ``envs.minigolf_v0``, ``--minigolf-trials`` trials;
+* ``boat``: the boat of Section 4.1 (Table 2 elsewhere), 50,000 trials (``--boat-trials``; the
+  full-scale comparison of the main configurations is Figure 2's, ``docs/boat/``);
+* ``minigolf``: ``envs.minigolf_v0``, 50,000 trials;
 * ``pendulum-0.1s`` / ``pendulum-0.02s``: ``envs.swing_up_pendulum_v0`` with a decision every 5 or
-  every 1 control step of 0.02 s;
+  every 1 control step of 0.02 s, 10,000 and 2,500 trials;
 * ``narrow-x0.01``, ``narrow-x1``, ``narrow-x100``, ``two_peaks-x1``: the one-state tasks of
   ``envs.bandit_v0`` (a narrow peak between grid actions; a broad and a higher narrow peak), every
   reward multiplied by 0.01, 1 or 100. Returns are shown divided by that factor (1 = the optimum).
@@ -17,8 +18,8 @@ ones (the one improvement here that is not specific to SMC). Each run's result i
 ``--cache`` (resumable, and parts can run separately with ``--domains`` / ``--configs``); the table
 is made from the cache::
 
-    python examples/ablation.py --jobs 2 --cache /tmp/ablation --out docs/ablation
-    python examples/ablation.py --jobs 2 --cache /tmp/ablation --domains boat --seeds 10
+    python examples/ablation.py --jobs 2 --domains boat,minigolf,narrow-x0.01,narrow-x1,narrow-x100,two_peaks-x1 --out docs/ablation/main
+    python examples/ablation.py --jobs 2 --domains pendulum-0.1s,pendulum-0.02s --configs 0,8,9,10,11,12,13,18,19,20,22,23,24 --out docs/ablation/pendulum
 
 Writes ``{out}/ablation.md`` (final performance per domain: mean of the last 10% of the trials over
 seeds with a 95% bootstrap CI, and for the boat also the drop from the peak of the 1%-smoothed mean
@@ -55,10 +56,10 @@ class Domain:
 
 
 DOMAINS = {
-    "boat": Domain("boat_v0", {}, 200_000),
+    "boat": Domain("boat_v0", {}, 50_000),
     "minigolf": Domain("minigolf_v0", {}, 50_000),
-    "pendulum-0.1s": Domain("swing_up_pendulum_v0", {"hold_steps": 5}, 20_000),
-    "pendulum-0.02s": Domain("swing_up_pendulum_v0", {"hold_steps": 1}, 5_000),
+    "pendulum-0.1s": Domain("swing_up_pendulum_v0", {"hold_steps": 5}, 10_000),
+    "pendulum-0.02s": Domain("swing_up_pendulum_v0", {"hold_steps": 1}, 2_500),
     "narrow-x0.01": Domain("bandit_v0", {"task": "narrow", "scale": 0.01}, 3_000, 0.01),
     "narrow-x1": Domain("bandit_v0", {"task": "narrow", "scale": 1.0}, 3_000, 1.0),
     "narrow-x100": Domain("bandit_v0", {"task": "narrow", "scale": 100.0}, 3_000, 100.0),
@@ -156,7 +157,7 @@ def parse(argv=None):
     p.add_argument("--base-seed", type=int, default=0)
     p.add_argument("--domains", default=",".join(DOMAINS), help="comma-separated names of DOMAINS")
     p.add_argument("--configs", default="", help="comma-separated indices into configs() (default: all)")
-    p.add_argument("--boat-trials", type=int, default=None, help="trials per boat run (default 200000)")
+    p.add_argument("--boat-trials", type=int, default=None, help="trials per boat run (default 50000)")
     p.add_argument("--trials-factor", type=float, default=1.0, help="multiply every domain's trials (a quick look: 0.1)")
     p.add_argument("--jobs", type=int, default=1, help="worker processes")
     p.add_argument("--cache", default="results/ablation-cache", help="folder keeping each run's summary")

@@ -1,10 +1,11 @@
 """Success of the greedy and the training policy of trained boat agents, from every start point.
 
 Each configuration learns for ``--trials`` trials on the boat (the compiled engine, the seeds of
-Figure 2's runs), then :func:`smc_marl.reproduction.start_point_success` measures, from each of the
-ten start points, whether the greedy policy (one deterministic trial) reaches the quay, and the
-fraction of ``--episodes`` trials of the training policy (on a copy that goes on learning) that do.
-Writes ``{out}/greedy.md`` (and prints it)::
+Figure 2's runs), then :func:`smc_marl.reproduction.start_point_returns` runs, from each of the ten
+start points, the greedy policy (one deterministic trial) and ``--episodes`` trials of the training
+policy (on a copy that goes on learning). Success is a positive return: landing within about 5 of
+the quay (the reward falls linearly from +10 on the quay to -10 at 10 from it). Writes
+``{out}/greedy.md`` (and prints it)::
 
     python examples/boat_greedy.py --seeds 10 --trials 200000 --jobs 2 --out docs/boat
 """
@@ -53,21 +54,18 @@ def configs():
 
 
 def run_one(job):
-    from smc_marl.reproduction import AgentConfig, run_seed, start_point_success
-
-    label, cls_name, kwargs, index, trials, episodes = job
     from envs import boat_v0
 
     from smc_marl.engine import run
     from smc_marl.experiments import seeds_for
+    from smc_marl.reproduction import AgentConfig, start_point_returns
 
+    label, cls_name, kwargs, index, trials, episodes = job
     env = boat_v0.parallel_env()
     agent_seed, env_seed = seeds_for(0, index)
     agent = AgentConfig(label, cls_name, kwargs).make(env.observation_space("boat_0"), env.action_space("boat_0"), agent_seed)
-    returns, _ = run(agent, boat_v0.engine_env(), trials, seed=env_seed)
-    starts, greedy, training = start_point_success(agent, episodes=episodes, seed=index)
-    last = returns[-trials // 10 :]
-    return starts, greedy, training, float(np.mean(last >= 10.0))
+    run(agent, boat_v0.engine_env(), trials, seed=env_seed)
+    return start_point_returns(agent, episodes=episodes, seed=index)
 
 
 def main(argv=None):
@@ -86,16 +84,18 @@ def main(argv=None):
     for j, r in zip(jobs, res):
         by.setdefault(j[0], []).append(r)
     starts = res[0][0]
-    head = "| configuration | policy | " + " | ".join(f"y={y:g}" for y in starts) + " | all starts |"
-    lines = [head, "|---|---|" + "---|" * (len(starts) + 1)]
+    head = "| configuration | policy | " + " | ".join(f"y={y:g}" for y in starts) + " | all starts | mean return |"
+    lines = [head, "|---|---|" + "---|" * (len(starts) + 2)]
     for lab, rs in by.items():
-        g = np.mean([r[1] for r in rs], axis=0)
-        t = np.mean([r[2] for r in rs], axis=0)
-        lines.append(f"| {lab} | greedy | " + " | ".join(f"{x:.1f}" for x in g) + f" | {g.mean():.2f} |")
-        lines.append(f"| {lab} | training | " + " | ".join(f"{x:.2f}" for x in t) + f" | {t.mean():.2f} |")
+        g = np.array([r[1] for r in rs])  # (seeds, starts)
+        t = np.array([r[2] for r in rs])  # (seeds, starts, episodes)
+        gs, ts = (g > 0).mean(axis=0), (t > 0).mean(axis=(0, 2))
+        lines.append(f"| {lab} | greedy | " + " | ".join(f"{x:.1f}" for x in gs) + f" | {gs.mean():.2f} | {g.mean():.2f} |")
+        lines.append(f"| {lab} | training | " + " | ".join(f"{x:.2f}" for x in ts) + f" | {ts.mean():.2f} | {t.mean():.2f} |")
     md = (
-        f"Fraction of runs whose greedy policy reaches the quay (+10) from each start point, and mean fraction of "
-        f"{args.episodes} trials of the training policy that do, after {args.trials} learning trials; {args.seeds} "
+        f"Success (a positive return: landing within about 5 of the quay) from each start point after {args.trials} "
+        f"learning trials: the fraction of runs whose greedy policy succeeds, and the fraction of {args.episodes} "
+        f"trials of the training policy that do; and the mean return; {args.seeds} "
         f"seeds. Command: python examples/boat_greedy.py {' '.join(argv if argv is not None else sys.argv[1:])} "
         f"({time.perf_counter() - t0:.0f} s).\n\n" + "\n".join(lines) + "\n"
     )

@@ -45,14 +45,16 @@ def main():
     from smc_marl.plotting import ParticleRecorder, boat_trajectories, learning_curves, particle_evolution
 
     os.makedirs(args.out, exist_ok=True)
-    configs = [Config("SMCLearner", {"n_samples": 10}, episodes=args.episodes, label="SMC 10 samples"),
+    from smc_marl.agents.smc import PAPER
+
+    configs = [Config("SMCLearner", dict(PAPER, n_samples=10), episodes=args.episodes, label="SMC 10 samples"),
                Config("DiscreteSarsa", {"n_actions": 10}, episodes=args.episodes, label="SARSA 10 actions")]
     store = run_experiment(configs, args.seeds, os.path.join(args.out, "sweep"))
     learning_curves(store.returns_by_label(), os.path.join(args.out, "learning_curves.png"),
                     title=f"boat: IQM of {args.seeds} runs, 95% bootstrap band")
 
     env = boat_v0.parallel_env()
-    agent = SMCLearner(env.observation_space("boat_0"), env.action_space("boat_0"), n_samples=10, seed=0)
+    agent = SMCLearner.paper(env.observation_space("boat_0"), env.action_space("boat_0"), n_samples=10, seed=0)
     cells = {"cell of (0, 110)": np.array([0.0, 110.0]), "cell of (100, 110)": np.array([100.0, 110.0]),
              "cell of (180, 110)": np.array([180.0, 110.0])}
     recorder = ParticleRecorder(agent, cells)

@@ -20,7 +20,7 @@ from .analysis import block_means, bootstrap_mean_ci, summarise
 from .agents.smc import DEFAULTS, PAPER
 from .experiments import seeds_for
 
-__all__ = ["AgentConfig", "FIGURE2", "FIGURE2_IMPROVED", "figure2_configs", "run_seeds", "run_boat", "write_outputs", "run_seed"]
+__all__ = ["AgentConfig", "FIGURE2", "FIGURE2_IMPROVED", "figure2_configs", "run_seeds", "run_boat", "write_outputs", "run_seed", "start_point_returns"]
 
 
 @dataclass(frozen=True)
@@ -211,8 +211,8 @@ def load_returns(path):
         return {lab: z[f"returns_{k}"] for k, lab in enumerate(labels)}
 
 
-def start_point_success(agent, episodes=100, seed=0, env_kwargs=None):
-    """Success (reaching the quay: a return of ``success_reward``, +10) of a trained boat agent from each start point.
+def start_point_returns(agent, episodes=100, seed=0, env_kwargs=None):
+    """Returns of a trained boat agent from each start point: greedy, and of its training policy.
 
     Parameters
     ----------
@@ -227,11 +227,17 @@ def start_point_success(agent, episodes=100, seed=0, env_kwargs=None):
     -------
     starts : ndarray, shape (n_starts,)
         The start points ``y``.
-    greedy : ndarray of bool, shape (n_starts,)
-        Whether the greedy policy (one deterministic trial, no learning) reaches the quay.
-    training : ndarray, shape (n_starts,)
-        The fraction of ``episodes`` trials of the training policy (drawing its actions and
-        learning as in training, on a copy of the agent) that reach the quay.
+    greedy : ndarray, shape (n_starts,)
+        The return of the greedy policy (one trial: the boat and the policy are deterministic).
+    training : ndarray, shape (n_starts, episodes)
+        The returns of ``episodes`` trials of the training policy (drawing its actions and learning
+        as in training, on a copy of the agent).
+
+    Notes
+    -----
+    On the default boat a return is the reward where the trial ends: +10 on the quay's 0.2-wide
+    zone, falling linearly to -10 at 10 from the quay, -10 elsewhere on the banks, 0 at the time
+    limit. A positive return means landing within about 5 of the quay.
     """
     import tempfile
 
@@ -241,17 +247,14 @@ def start_point_success(agent, episodes=100, seed=0, env_kwargs=None):
 
     env_kwargs = dict(env_kwargs or {})
     starts = np.asarray(env_kwargs.pop("start_points", boat_v0.DEFAULT_START_POINTS), dtype=np.float64)
-    quay = float(env_kwargs.get("success_reward", 10.0))
-    greedy = np.zeros(starts.shape[0], dtype=bool)
-    training = np.zeros(starts.shape[0])
+    greedy = np.zeros(starts.shape[0])
+    training = np.zeros((starts.shape[0], episodes))
     with tempfile.TemporaryDirectory() as tmp:
         path = os.path.join(tmp, "agent")
         agent.save(path)
         for k, y in enumerate(starts):
             eng = boat_v0.engine_env(start_points=[y], **env_kwargs)
             copy = type(agent).load(path)
-            r, _ = run(copy, eng, 1, seed=seed, learn=False)
-            greedy[k] = r[0] >= quay
-            r, _ = run(copy, eng, episodes, seed=seed)
-            training[k] = np.mean(r >= quay)
+            greedy[k] = run(copy, eng, 1, seed=seed, learn=False)[0][0]
+            training[k] = run(copy, eng, episodes, seed=seed)[0]
     return starts, greedy, training

@@ -36,7 +36,7 @@ def test_reproduce_boat_tiny(tmp_path):
 
 def test_train_then_plot(tmp_path):
     out = tmp_path / "run"
-    p = _run("train", "--agent", "SMCLearner", "--param", "n_samples=5", "--param", "weight_update=literal",
+    p = _run("train", "--agent", "SMCLearner", "--param", "n_samples=5", "--param", "weight_update=literal", "--param", "temperature=schedule",
              "--episodes", "100", "--seeds", "2", "--out", str(out), "--executor", "serial")
     assert "2 runs x 100 episodes" in p.stdout
     assert sum(n.endswith(".npz") for n in os.listdir(out)) == 2

@@ -10,17 +10,19 @@ from numba import njit
 import envs  # noqa: F401  (registers smc_marl/Boat-v0)
 from envs import boat_v0
 from smc_marl import ContinuousQLearning, DiscreteSarsa, SMCLearner, TileCodingSarsa, evaluate, train
+from smc_marl.agents.smc import PAPER
 from smc_marl.engine import run
 from smc_marl.training import train_gym
 
 AGENTS = [
-    (SMCLearner, dict(n_samples=5)),
-    (SMCLearner, dict(n_samples=10, weight_update="literal", move_kernel="resampled")),
+    (SMCLearner, dict(PAPER, n_samples=5)),
+    (SMCLearner, dict(PAPER, n_samples=10, weight_update="literal", move_kernel="resampled")),
+    (SMCLearner, dict(n_samples=10)),
     (DiscreteSarsa, dict(n_actions=10)),
     (TileCodingSarsa, dict()),
     (ContinuousQLearning, dict(n_actions=40)),
 ]
-IDS = ["smc5", "smc10-literal", "sarsa10", "tiles", "cql40"]
+IDS = ["smc5-paper", "smc10-literal", "smc10", "sarsa10", "tiles", "cql40"]
 
 
 def _make(cls, kw, seed, env_kw=None):
@@ -55,7 +57,7 @@ def test_engine_equals_pettingzoo_path(cls, kw, env_kw, fast):
     _same_agents(a1, a2)
 
 
-@pytest.mark.parametrize("cls, kw", AGENTS[:1] + AGENTS[2:3], ids=["smc5", "sarsa10"])
+@pytest.mark.parametrize("cls, kw", AGENTS[:1] + AGENTS[2:4], ids=["smc5-paper", "smc10", "sarsa10"])
 def test_engine_equals_gymnasium_path(cls, kw):
     env = gym.make("smc_marl/Boat-v0")
     a1 = cls(env.observation_space, env.action_space, seed=3, **kw)

@@ -512,7 +512,7 @@ def test_smc_learns_to_putt():
     eng = minigolf_v0.engine_env()
     first, last, holed = [], [], []
     for s in range(10):
-        agent = SMCLearner(
+        agent = SMCLearner.paper(
             e.observation_space(G), e.action_space(G), n_samples=5, n_intervals=minigolf_v0.N_INTERVALS, seed=s
         )
         r, lengths = run(agent, eng, 2000, seed=100 + s)

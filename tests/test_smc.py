@@ -16,14 +16,14 @@ DEG = gym.spaces.Box(-90.0, 90.0, (1,))
 
 
 def test_prior_is_uniform_sorted_with_weights_one_over_n():
-    ag = SMCLearner(gym.spaces.Box(0, 1, (2,)), DEG, n_samples=7, n_intervals=3, seed=0)
+    ag = SMCLearner.paper(gym.spaces.Box(0, 1, (2,)), DEG, n_samples=7, n_intervals=3, seed=0)
     assert ag.actions.shape == (9, 7)
     assert np.all(np.diff(ag.actions, axis=1) >= 0)
     assert np.all((ag.actions >= -90) & (ag.actions <= 90))
     np.testing.assert_allclose(ag.weights, 1 / 7)
     np.testing.assert_array_equal(ag.values, 0.0)
     # the prior covers the interval: pooled over states it looks uniform
-    pooled = SMCLearner(gym.spaces.Box(0, 1, (2,)), DEG, n_samples=50, n_intervals=20, seed=1).actions.ravel()
+    pooled = SMCLearner.paper(gym.spaces.Box(0, 1, (2,)), DEG, n_samples=50, n_intervals=20, seed=1).actions.ravel()
     assert abs(pooled.mean()) < 2.0 and abs(pooled.std() - 180 / math.sqrt(12)) < 2.0
 
 
@@ -38,7 +38,7 @@ def test_resampling_trigger_at_sigma(r, resamples):
     # softmax(Q); N_eff / N = 1 / (2 (p^2 + (1 - p)^2)) with p = e^r / (1 + e^r).
     # sigma = 0.95 lies between the ratios for r = 0.46 (0.9514) and r = 0.48 (0.9475).
     assert _ratio_for(0.46) > 0.95 > _ratio_for(0.48)
-    ag = SMCLearner(ONE_STATE, DEG, n_samples=2, alpha0=1.0, alpha_decay=0, tau0=1.0, tau_decay=0, sigma=0.95, seed=3)
+    ag = SMCLearner.paper(ONE_STATE, DEG, n_samples=2, alpha0=1.0, alpha_decay=0, tau0=1.0, tau_decay=0, sigma=0.95, seed=3)
     before = ag.actions[0].copy()
     ag.act(0)
     ag.learn(r, None, True)
@@ -113,7 +113,7 @@ def test_agent_weights_normalised_finite_and_ess_in_range(seed, rewards):
     from smc_marl.kernels import effective_sample_size
 
     for update in ("boltzmann", "literal"):
-        ag = SMCLearner(ONE_STATE, DEG, n_samples=5, tau0=0.5, weight_update=update, seed=seed)
+        ag = SMCLearner.paper(ONE_STATE, DEG, n_samples=5, tau0=0.5, weight_update=update, seed=seed)
         for r in rewards:
             a = ag.act(0)
             assert -90 <= a[0] <= 90
@@ -125,7 +125,7 @@ def test_agent_weights_normalised_finite_and_ess_in_range(seed, rewards):
 
 def test_literal_eq2_versus_boltzmann_reading():
     # literal: one update at tau multiplies the updated sample's weight by e^{dQ / tau}
-    ag = SMCLearner(ONE_STATE, DEG, n_samples=3, alpha0=1.0, alpha_decay=0, tau0=4.0, tau_decay=0,
+    ag = SMCLearner.paper(ONE_STATE, DEG, n_samples=3, alpha0=1.0, alpha_decay=0, tau0=4.0, tau_decay=0,
                     sigma=0.01, weight_update="literal", seed=0)
     ag.act(0)
     i = ag._current[1]
@@ -135,9 +135,9 @@ def test_literal_eq2_versus_boltzmann_reading():
     np.testing.assert_allclose(ag.weights[0], expect / expect.sum())
     # with a decaying temperature the two readings part: after the trial count grows, the literal
     # weights keep the old exponent while the Boltzmann ones use the current temperature
-    lit = SMCLearner(ONE_STATE, DEG, n_samples=3, alpha0=1.0, alpha_decay=0, tau0=4.0, tau_decay=1.0,
+    lit = SMCLearner.paper(ONE_STATE, DEG, n_samples=3, alpha0=1.0, alpha_decay=0, tau0=4.0, tau_decay=1.0,
                      sigma=0.01, weight_update="literal", seed=0)
-    bol = SMCLearner(ONE_STATE, DEG, n_samples=3, alpha0=1.0, alpha_decay=0, tau0=4.0, tau_decay=1.0,
+    bol = SMCLearner.paper(ONE_STATE, DEG, n_samples=3, alpha0=1.0, alpha_decay=0, tau0=4.0, tau_decay=1.0,
                      sigma=0.01, weight_update="boltzmann", seed=0)
     for ag in (lit, bol):
         for _ in range(3):  # trials 0, 1, 2: tau = 4, 2, 4/3
@@ -150,7 +150,7 @@ def test_literal_eq2_versus_boltzmann_reading():
 
 def test_sarsa_target_uses_the_next_executed_sample():
     obs_space = gym.spaces.Box(0.0, 2.0, (1,))
-    ag = SMCLearner(obs_space, DEG, n_samples=4, n_intervals=2, alpha0=1.0, alpha_decay=0, gamma=0.5,
+    ag = SMCLearner.paper(obs_space, DEG, n_samples=4, n_intervals=2, alpha0=1.0, alpha_decay=0, gamma=0.5,
                     sigma=0.01, seed=5)
     ag.values[1] = [1.0, 2.0, 3.0, 4.0]
     ag.act(np.array([0.5]))  # state 0
@@ -162,7 +162,7 @@ def test_sarsa_target_uses_the_next_executed_sample():
 
 
 def test_greedy_is_highest_weight_and_draws_nothing():
-    ag = SMCLearner(ONE_STATE, DEG, n_samples=4, seed=0)
+    ag = SMCLearner.paper(ONE_STATE, DEG, n_samples=4, seed=0)
     ag.weights[0] = [0.1, 0.6, 0.2, 0.1]
     state = ag.rng.bit_generator.state
     assert ag.act(0, greedy=True)[0] == ag.actions[0, 1]
@@ -171,7 +171,7 @@ def test_greedy_is_highest_weight_and_draws_nothing():
 
 def test_same_seed_same_run():
     def run(seed):
-        ag = SMCLearner(gym.spaces.Box(0, 1, (1,)), DEG, n_samples=5, tau0=1.0, seed=seed)
+        ag = SMCLearner.paper(gym.spaces.Box(0, 1, (1,)), DEG, n_samples=5, tau0=1.0, seed=seed)
         rng = np.random.default_rng(99)
         out = []
         obs = rng.random(1)
@@ -208,7 +208,7 @@ def test_same_seed_same_run():
 )
 def test_bad_hyperparameters(kwargs, match):
     with pytest.raises(ValueError, match=match):
-        SMCLearner(gym.spaces.Box(0, 1, (1,)), DEG, **kwargs)
+        SMCLearner.paper(gym.spaces.Box(0, 1, (1,)), DEG, **kwargs)
 
 
 @pytest.mark.parametrize(
@@ -221,11 +221,11 @@ def test_bad_hyperparameters(kwargs, match):
 )
 def test_bad_action_space(space, match):
     with pytest.raises(ValueError, match=match):
-        SMCLearner(gym.spaces.Box(0, 1, (1,)), space)
+        SMCLearner.paper(gym.spaces.Box(0, 1, (1,)), space)
 
 
 def test_bad_observations_and_rewards():
-    ag = SMCLearner(gym.spaces.Box(0, 1, (2,)), DEG, seed=0)
+    ag = SMCLearner.paper(gym.spaces.Box(0, 1, (2,)), DEG, seed=0)
     with pytest.raises(ValueError, match="NaN"):
         ag.act(np.array([0.5, np.nan]))
     with pytest.raises(ValueError, match="shape"):
@@ -234,7 +234,7 @@ def test_bad_observations_and_rewards():
     with pytest.raises(ValueError, match="reward"):
         ag.learn(float("nan"), np.array([0.5, 0.5]), False)
     with pytest.raises(ValueError, match="finite bounds"):
-        SMCLearner(gym.spaces.Box(-np.inf, np.inf, (2,)), DEG)
+        SMCLearner.paper(gym.spaces.Box(-np.inf, np.inf, (2,)), DEG)
 
 
 def _bandit_reward(a, best=18.0):

@@ -513,7 +513,7 @@ def test_smc_learns_to_swing_up():
     eng = pend.engine_env(**kw)
     gains = []
     for s in range(5):
-        agent = SMCLearner(
+        agent = SMCLearner.paper(
             e.observation_space(P), e.action_space(P), n_samples=10, n_intervals=pend.N_INTERVALS, seed=s
         )
         r, _ = run(agent, eng, 6000, seed=100 + s)

@@ -271,6 +271,10 @@ class SMCLearner(TabularAgent):
     normalised importance weights ``W(s)``; the critic keeps one SARSA value ``Q(s, a_i)`` per
     sample.
 
+    The defaults are the library's improved SMC-learning (see "Beyond the paper" in Notes, and the
+    README for the evidence); :meth:`paper` (settings :data:`PAPER`) is the agent exactly as the
+    paper specifies it, Table 2 included, bit for bit as in earlier versions of this library.
+
     Parameters
     ----------
     observation_space : gymnasium.spaces.Box or gymnasium.spaces.Discrete
@@ -284,7 +288,8 @@ class SMCLearner(TabularAgent):
     gamma : float, default 0.99
         Discount factor in [0, 1].
     tau0, tau_decay : float, default 25.0, 0.0005
-        Temperature ``tau(N) = tau0 / (1 + tau_decay N)`` (Table 2), ``tau0 > 0``.
+        Temperature ``tau(N) = tau0 / (1 + tau_decay N)`` (Table 2), ``tau0 > 0``; used with
+        ``temperature="schedule"`` (and after a resampling with ``resampled_weights="boltzmann"``).
     sigma : float, default 0.95
         Resampling threshold on ``N_eff / N``, in (0, 1]. Since ``N_eff / N >= 1 / N`` always, any
         ``sigma < 1 / N`` switches resampling off: the samples stay at their prior draws and the
@@ -297,23 +302,24 @@ class SMCLearner(TabularAgent):
         ``w_i = exp(Q_i / tau) / Z``. See Notes.
     move_kernel : {"parent", "resampled"}, default "parent"
         Where the kernels of the move come from; see Notes.
-    step_size : {"trial", "visit"}, default "trial"
+    step_size : {"trial", "visit"}, default "visit"
         What the ``N`` of ``alpha(N)`` counts: trials (Table 2) or earlier updates of the same
         sample (:data:`~smc_marl.agents._tabular.STEP_SIZES`).
     child_visits : float, default 0.0
         With ``step_size="visit"``: the fraction of its parent's count a child of a resampling
         keeps, in [0, 1] (0: a fresh count, the full ``alpha0`` again; 1: the parent's).
-    temperature : {"schedule", "ess"}, default "schedule"
+    temperature : {"schedule", "ess"}, default "ess"
         ``"schedule"``: the weights are Boltzmann at ``tau(N)``. ``"ess"``: each state's temperature
         is chosen at each update so that the weights' ``N_eff / N`` equals ``ess_target(N) =
-        ess_target / (1 + ess_decay N)`` (at least ``1 / N``): adaptive tempering
+        ess_target / (1 + ess_decay N)`` (``N`` per ``ess_schedule``; at least ``1 / N``, which is
+        greedy): adaptive tempering
         (:func:`~smc_marl.kernels.ess_tempered_weights`), independent of the units of the
         rewards. Needs ``weight_update="boltzmann"``; ``tau0``/``tau_decay`` are then unused.
     ess_target, ess_decay : float, default 0.5, 1e-3
         The tempering target, ``ess_target`` in (0, 1], ``ess_decay >= 0``.
     ess_schedule : {"trial", "visit"}, default "visit"
         What the ``N`` of ``ess_target(N)`` counts: trials, or updates of the state so far.
-    resample_min_visits : int, default 0
+    resample_min_visits : int, default 10
         Resample a state only once each of its samples has been updated at least this often since
         it was drawn (0: whenever ``N_eff / N < sigma``, the paper).
     resample_gate : {"all", "weighted"}, default "all"
@@ -322,15 +328,15 @@ class SMCLearner(TabularAgent):
     keep_best : bool, default False
         At a resampling, one child of the highest-valued sample stays where it is with its value
         and count (elitism), so that the best action found is never lost.
-    resampled_weights : {"boltzmann", "uniform"}, default "boltzmann"
+    resampled_weights : {"boltzmann", "uniform"}, default "uniform"
         The weights after a resampling: ``exp(Q / tau) / Z`` (the paper) or ``1 / N`` (standard SMC).
-    min_width : float, default 0.0
+    min_width : float, default 0.02
         Minimum width of the move's kernels as a fraction of the action range, in [0, 1]
         (:func:`~smc_marl.kernels.widen_kernels`; 0: Eq. 6).
     child_value : {"parent", "interpolate"}, default "parent"
         A child's value: its parent's (the paper) or interpolated between the samples around it
         (:func:`~smc_marl.kernels.interpolated_value`).
-    greedy : {"weight", "value"}, default "weight"
+    greedy : {"weight", "value"}, default "value"
         The greedy (evaluation) action: the sample of highest weight, or of highest value.
     n_intervals : int or sequence of int, default 10
         Intervals per observation variable.
@@ -377,12 +383,55 @@ class SMCLearner(TabularAgent):
     * **Greedy action** (evaluation): the sample of highest weight.
 
     Each :meth:`learn` draws ``N + 2`` uniforms (comb offset, re-draw, one per child move) whether
-    or not it resamples, so the number of draws per step is fixed.
+    or not it resamples, so the number of draws per step is fixed. This list is the paper's agent
+    (:meth:`paper`).
+
+    **Beyond the paper.** Each switch below is off in :data:`PAPER`; the defaults turn on the ones
+    that the ablation (``examples/ablation.py``, README) supported:
+
+    * ``step_size="visit"``: ``alpha`` decays with the updates of each sample, not with the
+      trials, the usual condition for tabular TD to converge (each pair a Robbins-Monro sequence of
+      its own; Singh, Jaakkola, Littman and Szepesvari 2000 for SARSA). A child of a resampling
+      starts a fresh count (``child_visits=0``): it is a new action and gets ``alpha0`` again.
+    * ``temperature="ess"``: the temperature of each state is chosen at each update so that the
+      weights' ``N_eff`` is ``N ess_target(n)`` (:func:`~smc_marl.kernels.ess_tempered_weights`,
+      the adaptive tempering of SMC samplers), ``n`` the updates of that state so far
+      (``ess_schedule="visit"``): the weights depend on the order and the relative gaps of the
+      values only, not on the reward's units, and exploration shrinks with each state's own
+      evidence, down to greedy at ``N_eff = 1``.
+    * ``resample_min_visits``: a state resamples (``N_eff / N < sigma``) only once each of its
+      samples has been updated that often since it was drawn: the weights that choose the parents
+      then rest on evidence, not on the one noisy update that happened to come first.
+      ``resample_gate="weighted"`` waits only for the samples of non-zero weight, and
+      ``keep_best`` keeps the best sample through a resampling (elitism); together they make a
+      greedy state keep searching around its best action (measured, not adopted: README).
+    * ``resampled_weights="uniform"``: after a resampling the children have equal weights, as in
+      standard SMC (Arulampalam et al. 2002): the resampling has already spent the weights.
+    * ``min_width``: kernels at least this wide (:func:`~smc_marl.kernels.widen_kernels`, the
+      regularised particle filter of Musso, Oudjane and Le Gland 2001): copies of one parent spread
+      again instead of collapsing for good.
+    * ``child_value="interpolate"``: a moved child takes the value interpolated between the
+      samples around it (:func:`~smc_marl.kernels.interpolated_value`) instead of its parent's.
+    * ``greedy="value"``: the greedy action is the sample of highest value. The highest *weight*
+      is arbitrary while the weights are flat.
 
     References
     ----------
     A. Lazaric, M. Restelli, A. Bonarini. Reinforcement Learning in Continuous Action Spaces
     through Sequential Monte Carlo Methods. NIPS 2007.
+
+    M. S. Arulampalam, S. Maskell, N. Gordon, T. Clapp. A tutorial on particle filters for online
+    nonlinear/non-Gaussian Bayesian tracking. IEEE Trans. Signal Processing 50(2), 2002.
+
+    C. Musso, N. Oudjane, F. Le Gland. Improving regularised particle filters. In A. Doucet,
+    N. de Freitas, N. Gordon (eds.), Sequential Monte Carlo Methods in Practice, Springer 2001.
+
+    P. Del Moral, A. Doucet, A. Jasra. An adaptive sequential Monte Carlo method for approximate
+    Bayesian computation. Statistics and Computing 22, 2012 (the next tempering step chosen for a
+    target ESS).
+
+    S. Singh, T. Jaakkola, M. L. Littman, C. Szepesvari. Convergence results for single-step
+    on-policy reinforcement-learning algorithms. Machine Learning 38, 2000.
     """
 
     n_select_uniforms = 1
