@@ -21,7 +21,7 @@ float64 arrays, shared by the environment classes and the compiled engine (:mod:
   ``P_*``);
 - a state is a float64 array of shape ``(STATE_SIZE,)`` (slots ``S_*``); it holds the episode's
   noise ``z``, drawn at reset from the reset's one uniform (Box-Muller on a counter-based generator
-  keyed by that uniform, :func:`counter_uniform`), so that the engine, which gives an env one
+  keyed by that uniform, :func:`envs.minigolf_v0.counter_uniform`), so that the engine, which gives an env one
   uniform per episode and nothing per step, replays the very same rewards;
 - :func:`reward_function` (the pure shape ``f``), :func:`episode_noise`, :func:`bandit_reset`,
   :func:`bandit_step` and :func:`bandit_observe` are the kernels. None allocates (the engine
@@ -48,6 +48,7 @@ from numba import njit
 from pettingzoo.utils import parallel_to_aec
 
 from envs._single_agent import SingleAgentGymEnv, SingleAgentParallelEnv, register_once
+from envs.minigolf_v0 import counter_uniform, key_of_uniform  # the counter-based generator of the noise
 
 __all__ = [
     "TASKS",
@@ -153,7 +154,6 @@ S_ACTION = 3  #: the last (clipped) action, 0 before the step
 S_F = 4  #: f of the last action, 0 before the step
 STATE_SIZE = 5
 
-_TWO53 = 9007199254740992.0  # 2**53
 _RANGE_LIMIT = 1e6
 
 # --------------------------------------------------------------------------------------------------
@@ -270,47 +270,6 @@ def grid_optimum(n, **params) -> tuple[float, float]:
     f = mean_reward(grid, **params) / p[P_SCALE]
     k = int(np.argmax(f))
     return float(grid[k]), float(f[k])
-
-
-# --------------------------------------------------------------------------------------------------
-# The counter-based generator of the noise (the one of envs/minigolf_v0.py)
-# --------------------------------------------------------------------------------------------------
-
-_GOLDEN = np.uint64(0x9E3779B97F4A7C15)
-_MIX1 = np.uint64(0xBF58476D1CE4E5B9)
-_MIX2 = np.uint64(0x94D049BB133111EB)
-_SH30 = np.uint64(30)
-_SH27 = np.uint64(27)
-_SH31 = np.uint64(31)
-_SH11 = np.uint64(11)
-_ONE = np.uint64(1)
-
-
-@njit(cache=True)
-def counter_uniform(key, counter):
-    """Uniform number ``counter`` of the stream ``key`` in ``[0, 1)``: SplitMix64, counter-based.
-
-    ``z = key + (counter + 1) * 0x9E3779B97F4A7C15`` (mod 2**64), SplitMix64's finaliser (Steele, Lea
-    and Flood, OOPSLA 2014), and the top 53 bits as a float: the same generator as
-    :func:`envs.minigolf_v0.counter_uniform` (copied, so that this module imports no other).
-    ``key`` and ``counter`` are integers in ``[0, 2**53)`` held in floats.
-    """
-    z = np.uint64(key) + (np.uint64(counter) + _ONE) * _GOLDEN
-    z = (z ^ (z >> _SH30)) * _MIX1
-    z = (z ^ (z >> _SH27)) * _MIX2
-    z = z ^ (z >> _SH31)
-    return float(z >> _SH11) * (1.0 / _TWO53)
-
-
-@njit(cache=True)
-def key_of_uniform(u):
-    """The noise key made from the reset uniform ``u`` in ``[0, 1)``: ``floor(u * 2**53)`` (its 53 bits)."""
-    k = math.floor(u * _TWO53)
-    if k < 0.0:
-        k = 0.0
-    elif k > _TWO53 - 1.0:
-        k = _TWO53 - 1.0
-    return k
 
 
 # --------------------------------------------------------------------------------------------------

@@ -198,7 +198,10 @@ def write_outputs(results, out_dir, meta, window=None):
     md, summaries = table(results, window)
     with open(os.path.join(out_dir, "table.md"), "w") as f:
         f.write(md)
-    plot(results, window, os.path.join(out_dir, "figure2.png"))
+    n_seeds = next(iter(results.values())).shape[0]
+    variant = {"paper": "the paper's agents", "improved": "improved SMC-learning, per-visit baselines"}.get(meta.get("variant"))
+    title = f"Boat problem (Figure 2{', ' + variant if variant else ''}): mean and 95% bootstrap band over {n_seeds} seeds"
+    plot(results, window, os.path.join(out_dir, "figure2.png"), title=title)
     with open(os.path.join(out_dir, "meta.json"), "w") as f:
         json.dump(dict(meta, window=window), f, indent=2, sort_keys=True)
     return md, summaries
