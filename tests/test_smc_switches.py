@@ -311,3 +311,20 @@ def test_checkpoint_of_a_greedy_tempered_agent_round_trips(tmp_path):
     r2, _ = run(b, boat_v0.engine_env(), 50, seed=2)
     np.testing.assert_array_equal(r1, r2)
     assert b.current_temperature(np.array([100.0, 100.0])) >= 0.0
+
+
+def test_figure2_variants():
+    from smc_marl.agents.smc import DEFAULTS
+    from smc_marl.reproduction import FIGURE2, figure2_configs
+
+    paper = {c.label: c for c in FIGURE2}
+    improved = {c.label: c for c in figure2_configs("improved")}
+    assert paper.keys() == improved.keys()
+    for label, c in improved.items():
+        if c.agent == "SMCLearner":
+            assert {k: c.kwargs[k] for k in DEFAULTS} == DEFAULTS
+            assert {k: paper[label].kwargs[k] for k in PAPER} == PAPER
+        else:
+            assert c.kwargs["step_size"] == "visit" and "step_size" not in paper[label].kwargs
+    with pytest.raises(ValueError, match="variant"):
+        figure2_configs("best")
