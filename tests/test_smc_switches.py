@@ -58,9 +58,10 @@ def test_tempering_solves_a_three_sample_example_exactly():
     q = np.array([0.0, 0.0, 1.0])
     w = np.empty(3)
     b = ess_tempered_weights(q, 2.0, 1.0, np.empty(3), w)
-    assert b == pytest.approx(math.log(4.0), rel=1e-12)
-    np.testing.assert_allclose(w, [1 / 6, 1 / 6, 2 / 3], rtol=1e-12)
-    assert effective_sample_size(w) == pytest.approx(2.0, rel=1e-12)
+    # the solver stops at |log N_eff - log target| <= 1e-11
+    assert b == pytest.approx(math.log(4.0), rel=1e-10)
+    np.testing.assert_allclose(w, [1 / 6, 1 / 6, 2 / 3], rtol=1e-10)
+    assert effective_sample_size(w) == pytest.approx(2.0, rel=1e-10)
 
 
 def test_tempering_does_not_depend_on_the_units_of_the_values():
@@ -100,7 +101,8 @@ def test_tempering_hits_its_target(q, frac, b0):
 
 # ------------------------------------------------------------------------------ step sizes per visit
 def _one_state_agent(**kw):
-    return SMCLearner(ONE_STATE, UNIT, n_intervals=1, seed=0, **kw)
+    """An agent of one state: the paper's settings, with ``kw`` (the switches under test) on top."""
+    return SMCLearner.paper(ONE_STATE, UNIT, n_intervals=1, seed=0, **kw)
 
 
 def _update(agent, i, reward, u=None):
