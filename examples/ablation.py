@@ -11,7 +11,7 @@ Every configuration runs over seeds on every domain, on the compiled engine:
   ``envs.bandit_v0`` (a narrow peak between grid actions; a broad and a higher narrow peak), every
   reward multiplied by 0.01, 1 or 100. Returns are shown divided by that factor (1 = the optimum).
 
-The configurations (:data:`CONFIGS`): the paper's agent (``SMCLearner.paper``), each switch of
+The configurations (:func:`configs`, switches in :data:`SWITCHES`): the paper's agent (``SMCLearner.paper``), each switch of
 ``SMCLearner`` alone on top of it, the library's defaults (every chosen switch on), the defaults with
 each switch off again, and the baselines with the paper's per-trial step sizes and with per-visit
 ones (the one improvement here that is not specific to SMC). Each run's result is kept in
@@ -22,8 +22,9 @@ is made from the cache::
     python examples/ablation.py --jobs 2 --domains pendulum-0.1s,pendulum-0.02s --configs 0,8,9,10,11,12,13,18,19,20,22,23,24 --out docs/ablation/pendulum
 
 Writes ``{out}/ablation.md`` (final performance per domain: mean of the last 10% of the trials over
-seeds with a 95% bootstrap CI, and for the boat also the drop from the peak of the 1%-smoothed mean
-curve to the final level) and ``{out}/ablation.csv`` (one row per configuration, domain and seed).
+seeds with a 95% bootstrap CI, and for the boat also the mean over seeds of each run's best block
+of 1% of the trials minus its final level) and ``{out}/ablation.csv`` (one row per configuration,
+domain and seed: final, peak and first-10% levels).
 """
 
 from __future__ import annotations

@@ -347,6 +347,8 @@ class SMCLearner(TabularAgent):
     ----------
     actions, weights, values : ndarray of float64, shape (n_states, N)
         The samples of each state (sorted by action), their normalised weights and values.
+    visits : ndarray of float64, shape (n_states, N)
+        Updates of each sample (the per-visit step sizes' count).
 
     Notes
     -----
