@@ -161,12 +161,24 @@ def load_agent(cls, path):
     except (TypeError, ValueError, KeyError) as exc:
         raise CheckpointError(f"checkpoint's generator state is invalid: {exc}") from None
     agent.seed = record.get("seed")
+    if agent.counters[0] < 0:
+        raise CheckpointError(f"{npz_path}: the trial counter is {int(agent.counters[0])}, it must be >= 0")
+    # the compiled functions index the tables with these: range-check them before numba sees them
+    n_choices = agent.n_choices
     for key in ("current", "pending"):
         v = record.get(key)
         if v is not None:
-            s, i = int(v[0]), int(v[1])
+            if (
+                not isinstance(v, list)
+                or len(v) != 2
+                or not all(isinstance(x, int) and not isinstance(x, bool) for x in v)
+            ):
+                raise CheckpointError(f"checkpoint's {key} must be a pair of integers [state, action index], got {v!r}")
+            s, i = v
             if not (0 <= s < agent.n_states):
                 raise CheckpointError(f"checkpoint's {key} state {s} outside [0, {agent.n_states})")
+            if not (0 <= i < n_choices):
+                raise CheckpointError(f"checkpoint's {key} action index {i} outside [0, {n_choices})")
             setattr(agent, f"_{key}", (s, i))
         else:
             setattr(agent, f"_{key}", None)

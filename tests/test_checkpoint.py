@@ -103,3 +103,47 @@ def test_wrong_class_and_corrupt_record(tmp_path):
         SMCLearner.load(tmp_path / "c")
     with pytest.raises(CheckpointError, match="no checkpoint record"):
         SMCLearner.load(tmp_path / "missing")
+
+
+@pytest.mark.parametrize(
+    "key, value, match",
+    [
+        ("current", [0, 10**8], "action index"),
+        ("current", [0, 10], "action index"),
+        ("pending", [0, 1000], "action index"),
+        ("pending", [0, -1], "action index"),
+        ("current", [0, 1.5], "pair of integers"),
+        ("current", [0], "pair of integers"),
+        ("pending", [10**6, 0], "state"),
+    ],
+)
+def test_indices_read_from_a_checkpoint_are_range_checked(tmp_path, key, value, match):
+    # these indices reach compiled code: out of range they would read and write outside the tables
+    import json
+
+    from smc_marl import SMCLearner
+    from smc_marl.checkpoint import CheckpointError
+
+    env = boat_v0.parallel_env()
+    a = SMCLearner(env.observation_space("boat_0"), env.action_space("boat_0"), seed=0)
+    a.act(np.array([1.0, 1.0]))
+    a.save(tmp_path / "ck")
+    rec = json.loads((tmp_path / "ck.json").read_text())
+    rec[key] = value
+    (tmp_path / "ck.json").write_text(json.dumps(rec))
+    with pytest.raises(CheckpointError, match=match):
+        SMCLearner.load(tmp_path / "ck")
+
+
+def test_negative_trial_counter_is_refused(tmp_path):
+    from smc_marl import DiscreteSarsa
+    from smc_marl.checkpoint import CheckpointError
+
+    env = boat_v0.parallel_env()
+    a = DiscreteSarsa(env.observation_space("boat_0"), env.action_space("boat_0"), seed=0)
+    a.save(tmp_path / "ck")
+    z = dict(np.load(tmp_path / "ck.npz"))
+    z["counters"] = np.array([-3], dtype=np.int64)
+    np.savez(tmp_path / "ck.npz", **z)
+    with pytest.raises(CheckpointError, match="trial counter"):
+        DiscreteSarsa.load(tmp_path / "ck")

@@ -74,6 +74,11 @@ class TabularAgent:
             raise ValueError("with step_size='visit' each state-action pair has its own learning rate (see visits)")
         return float(decayed(self.alpha0, self.alpha_decay, self.n_trials))
 
+    @property
+    def n_choices(self) -> int:
+        """The number of actions (samples, discrete actions) the agent chooses among in a state."""
+        return int(self._tables[0].shape[1])
+
     def _uniforms(self, n):
         return self.rng.random(n) if n else _EMPTY
 

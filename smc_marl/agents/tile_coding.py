@@ -254,6 +254,11 @@ class TileCodingSarsa(TabularAgent):
         self._hp = np.array([self.alpha0, self.alpha_decay, self.gamma, self.tau0, self.tau_decay, per_visit])
 
     @property
+    def n_choices(self) -> int:
+        """The number of candidate actions."""
+        return int(self.candidates.shape[0])
+
+    @property
     def weights(self):
         """The tile weights ``theta``, shape ``(n_states, n_tilings, n_tiles)`` (a view)."""
         return self._tables[0]
