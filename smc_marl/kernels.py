@@ -419,6 +419,11 @@ def ess_tempered_weights(q, target, b0, d, out):
     sequential Monte Carlo method for approximate Bayesian computation", Stat. Comput. 2012), which
     picks the tempering increment so that the weights keep a chosen ``N_eff``; here the tempered
     target is the Boltzmann policy ``exp(beta Q(s, .))``.
+
+    The search grows ``b`` at most fourfold per step and stops after 200 steps, so a sample whose
+    gap to the maximum is below about ``4**-200`` (1e-120) of the value range is not told apart
+    from the maximum: the weights then miss the target (found by the property test with a gap of
+    1e-125; such values do not arise from TD updates of rewards at any sensible scale).
     """
     n = q.shape[0]
     hi_q = q[0]

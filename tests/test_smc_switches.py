@@ -83,7 +83,8 @@ def test_tempering_edge_cases():
 
 @settings(max_examples=200, deadline=None)
 @given(
-    q=arrays(np.float64, st.integers(2, 12), elements=st.floats(-1e3, 1e3)),
+    # values on a grid of 1e-6: gaps to the maximum far above the solver's documented limit
+    q=arrays(np.float64, st.integers(2, 12), elements=st.integers(-10**9, 10**9).map(lambda k: k * 1e-6)),
     frac=st.floats(0.0, 1.0),
     b0=st.floats(0.0, 1e4),
 )

@@ -217,9 +217,13 @@ def _smc_update(tables, hp, n_trials, s, i, reward, s2, i2, terminal, u):
         alpha = decayed(hp[_ALPHA0], hp[_ALPHA_DECAY], visits[s, i])
     else:
         alpha = decayed(hp[_ALPHA0], hp[_ALPHA_DECAY], n_trials)
-    visits[s, i] += 1.0
-    fresh[s, i] += 1.0
-    state_visits[s] += 1.0
+    # the counts, each kept only where a switch reads it
+    if hp[_PER_VISIT] != 0.0:
+        visits[s, i] += 1.0
+    if hp[_MIN_VISITS] > 0.0:
+        fresh[s, i] += 1.0
+    if hp[_ESS_PER_VISIT] != 0.0:
+        state_visits[s] += 1.0
     tau = decayed(hp[_TAU0], hp[_TAU_DECAY], n_trials)
     # critic (Eq. 1)
     old = q[s, i]
