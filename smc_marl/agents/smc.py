@@ -352,7 +352,7 @@ class SMCLearner(TabularAgent):
     actions, weights, values : ndarray of float64, shape (n_states, N)
         The samples of each state (sorted by action), their normalised weights and values.
     visits : ndarray of float64, shape (n_states, N)
-        Updates of each sample (the per-visit step sizes' count).
+        Updates of each sample (the per-visit step sizes' count; kept with ``step_size="visit"`` only).
 
     Notes
     -----
@@ -570,7 +570,7 @@ class SMCLearner(TabularAgent):
 
     @property
     def visits(self):
-        """Updates of each sample since it was drawn (scaled by ``child_visits`` at a resampling), shape (n_states, N)."""
+        """Updates of each sample since it was drawn (scaled by ``child_visits`` at a resampling; counted with ``step_size="visit"``), shape (n_states, N)."""
         return self._tables[6]
 
     def current_temperature(self, obs=None) -> float:
