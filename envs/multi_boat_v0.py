@@ -40,6 +40,7 @@ from envs.boat_v0 import (
     P_QUAY_Y,
     P_TIMEOUT_REWARD,
     P_ZV_WIDTH,
+    N_PARAMS as N_BOAT_PARAMS,
     RIVER_SIZE,
     S_T,
     S_X,
@@ -172,13 +173,27 @@ def draw_start_points(us, start_points):
     -------
     ndarray of float64, shape (len(us),)
     """
-    remaining = np.array(start_points, dtype=np.float64)
-    out = np.empty(len(us))
-    for k, u in enumerate(us):
-        y = float(boat_start_y(float(u), remaining))
-        out[k] = y
-        remaining = np.delete(remaining, int(np.flatnonzero(remaining == y)[0]))
+    us = np.asarray(us, dtype=np.float64).reshape(-1)
+    out = np.empty(us.shape[0])
+    _draw_start_points(us, np.asarray(start_points, dtype=np.float64), out, np.empty(len(start_points)))
     return out
+
+
+@njit(cache=True)
+def _draw_start_points(us, start_points, out, remaining):
+    """:func:`draw_start_points` into ``out``, with ``remaining`` (shape ``(m,)``) as scratch."""
+    m = start_points.shape[0]
+    for j in range(m):
+        remaining[j] = start_points[j]
+    for k in range(us.shape[0]):
+        y = boat_start_y(us[k], remaining[:m])
+        out[k] = y
+        j = 0
+        while remaining[j] != y:
+            j += 1
+        for jj in range(j, m - 1):
+            remaining[jj] = remaining[jj + 1]
+        m -= 1
 
 
 @njit(cache=True)
@@ -187,7 +202,7 @@ def _quay_busy(quay, t, inter):
 
 
 @njit(cache=True)
-def multi_boat_decision_step(states, live, U, params, inter, quay, rewards, events, trace):
+def multi_boat_decision_step(states, live, U, params, inter, quay, rewards, events, trace, work):
     """One decision of every live boat: all sail on with their directions until the next decision.
 
     Each sub-step, in this order:
@@ -235,13 +250,17 @@ def multi_boat_decision_step(states, live, U, params, inter, quay, rewards, even
     trace : ndarray of float64, shape (m, n, 2), or None
         Row ``k`` receives every boat's ``(x, y)`` after sub-step ``k`` (NaN for boats not live),
         for ``k < m``.
+    work : ndarray of int64, shape (2, n)
+        Scratch (each boat's cell at the start, and whether it ended), so that the function
+        allocates nothing (the compiled engine runs it without numba's runtime).
 
     Returns
     -------
     n_substeps : int
     """
     n = states.shape[0]
-    cells0 = np.empty(n, dtype=np.int64)
+    cells0 = work[0]
+    ended = work[1]
     t = 0.0
     for k in range(n):
         rewards[k] = 0.0
@@ -252,7 +271,8 @@ def multi_boat_decision_step(states, live, U, params, inter, quay, rewards, even
     busy0 = _quay_busy(quay, t, inter)
     half_v = 0.5 * params[P_ZV_WIDTH]
     radius = inter[M_COLLISION_RADIUS]
-    ended = np.zeros(n, dtype=np.bool_)
+    for k in range(n):
+        ended[k] = 0
     n_sub = 0
     while True:
         # 1. every live boat moves
@@ -280,7 +300,7 @@ def multi_boat_decision_step(states, live, U, params, inter, quay, rewards, even
             if not term:
                 continue
             any_end = True
-            ended[k] = True
+            ended[k] = 1
             rewards[k] = r
             d = abs(states[k, S_Y] - params[P_QUAY_Y])
             if states[k, S_X] >= RIVER_SIZE and d <= half_v:
@@ -312,14 +332,14 @@ def multi_boat_decision_step(states, live, U, params, inter, quay, rewards, even
                     dy = states[j, S_Y] - states[k, S_Y]
                     if dx * dx + dy * dy < r2:
                         for b in (j, k):
-                            ended[b] = True
+                            ended[b] = 1
                             events[b] = EVENT_COLLISION
                             rewards[b] = inter[M_COLLISION_REWARD]
                         any_end = True
         # 4. time limit
         for k in range(n):
             if live[k] and not ended[k] and states[k, S_T] >= params[P_MAX_STEPS]:
-                ended[k] = True
+                ended[k] = 1
                 events[k] = EVENT_TIMEOUT
                 rewards[k] = params[P_TIMEOUT_REWARD]
                 any_end = True
@@ -530,6 +550,7 @@ class MultiBoatParallelEnv(ParallelEnv):
         self.trajectories: list[list[tuple[float, float]]] = [[] for _ in range(self.n_boats)]
         self._rewards = np.zeros(self.n_boats)
         self._U = np.zeros(self.n_boats)
+        self._work = np.zeros((2, self.n_boats), dtype=np.int64)
         self._trace = np.empty((int(self.params[P_MAX_STEPS]), self.n_boats, 2)) if self.record_trajectories else None
         self._observation_space = functools.lru_cache(maxsize=None)(self._make_observation_space)
         self._action_space = functools.lru_cache(maxsize=None)(self._make_action_space)
@@ -678,7 +699,7 @@ class MultiBoatParallelEnv(ParallelEnv):
         t0 = int(self.states[self.live, S_T].max())
         n = multi_boat_decision_step(
             self.states, self.live, self._U, self.params, self.interaction_params, self.quay, self._rewards,
-            self.events, self._trace,
+            self.events, self._trace, self._work,
         )
         if self._trace is not None:
             for k, agent in enumerate(self.possible_agents):
@@ -746,3 +767,97 @@ def parallel_env(n_boats=2, render_mode=None, **kwargs) -> MultiBoatParallelEnv:
 def env(n_boats=2, render_mode=None, **kwargs):
     """The AEC version of :func:`parallel_env` (``pettingzoo.utils.parallel_to_aec``)."""
     return parallel_to_aec(parallel_env(n_boats=n_boats, render_mode=render_mode, **kwargs))
+
+
+# --------------------------------------------------------------------------------------------------
+# The env for the compiled engine of several agents
+# --------------------------------------------------------------------------------------------------
+# The engine's state is the tuple (states, live, quay, events, rewards, U, work, starts, clock,
+# remaining: scratch of the start draw); its
+# params are the boat's (``make_boat_params``), then the interaction's (``make_interaction_params``),
+# then ``observe_quay`` (0 or 1); its aux the start points.
+
+
+@njit(cache=True)
+def multi_boat_engine_reset(state, params, aux, u):
+    """The env's ``reset`` without options: ``u`` holds one uniform per boat."""
+    states, live, quay, events, rewards, U, work, starts, clock, remaining = state
+    _draw_start_points(u, aux, starts, remaining)
+    for k in range(states.shape[0]):
+        boat_reset(states[k], starts[k], params)
+        live[k] = True
+        events[k] = EVENT_SAILING
+    quay[0] = -1.0
+    quay[1] = -1.0
+    clock[0] = 0.0
+
+
+@njit(cache=True)
+def multi_boat_engine_step(state, actions, live_in, params, aux, rewards, terminated, truncated):
+    """The env's ``step``: every live boat's direction clipped to ``[-90, 90]``, one decision."""
+    states, live, quay, events, rew, U, work, starts, clock, remaining = state
+    n = states.shape[0]
+    t0 = 0.0
+    for k in range(n):
+        if live[k]:
+            U[k] = min(max(actions[k], -U_MAX), U_MAX)
+            if states[k, S_T] > t0:
+                t0 = states[k, S_T]
+    inter = params[N_BOAT_PARAMS:N_BOAT_PARAMS + N_INTERACTION_PARAMS]
+    n_sub = multi_boat_decision_step(states, live, U, params, inter, quay, rew, events, None, work)
+    clock[0] = t0 + n_sub
+    for k in range(n):
+        if live_in[k]:
+            ev = events[k]
+            rewards[k] = rew[k]
+            terminated[k] = ev == EVENT_DOCKED or ev == EVENT_TURNED_AWAY or ev == EVENT_COLLISION or ev == EVENT_FAILURE
+            truncated[k] = ev == EVENT_TIMEOUT
+
+
+@njit(cache=True)
+def multi_boat_engine_observe(state, params, k, obs):
+    """Boat ``k``'s observation ``(x, y[, quay busy])`` as the env's ``step`` and ``reset`` give it."""
+    states = state[0]
+    quay = state[2]
+    clock = state[8]
+    obs[0] = states[k, S_X]
+    obs[1] = states[k, S_Y]
+    if params[N_BOAT_PARAMS + N_INTERACTION_PARAMS] != 0.0:
+        inter = params[N_BOAT_PARAMS:N_BOAT_PARAMS + N_INTERACTION_PARAMS]
+        obs[2] = 1.0 if _quay_busy(quay, clock[0], inter) else 0.0
+
+
+def engine_env(n_boats=2, **kwargs):
+    """The env for :func:`smc_marl.engine.run_multi`, with the keyword arguments of :func:`parallel_env`.
+
+    The same env step for step (``tests/test_engine_multi.py``); ``reset`` options and trajectory
+    recording are not available in the engine.
+    """
+    from smc_marl.engine import MultiEngineEnv
+
+    kwargs.pop("record_trajectories", None)
+    e = MultiBoatParallelEnv(n_boats=n_boats, **kwargs)
+    n = e.n_boats
+    m = len(e.start_points)
+    params = np.concatenate([e.params, e.interaction_params, [1.0 if e.observe_quay else 0.0]])
+
+    def make_state():
+        return (
+            np.zeros((n, STATE_SIZE)), np.zeros(n, dtype=np.bool_), np.array([-1.0, -1.0]),
+            np.zeros(n, dtype=np.int64), np.zeros(n), np.zeros(n), np.zeros((2, n), dtype=np.int64),
+            np.zeros(n), np.zeros(1), np.zeros(m),
+        )  # fmt: skip
+
+    return MultiEngineEnv(
+        reset=multi_boat_engine_reset,
+        step=multi_boat_engine_step,
+        observe=multi_boat_engine_observe,
+        make_state=make_state,
+        params=params,
+        aux=np.array(e.start_points, dtype=np.float64),
+        n_agents=n,
+        obs_dim=3 if e.observe_quay else 2,
+        n_reset_uniforms=n,
+        agent_names=tuple(e.possible_agents),
+        name=f"multi_boat_v0 ({n} boats)",
+    )

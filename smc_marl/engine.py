@@ -25,7 +25,7 @@ from numba import njit
 
 from .discretization import grid_index
 
-__all__ = ["EngineEnv", "run"]
+__all__ = ["EngineEnv", "MultiEngineEnv", "run", "run_multi"]
 
 
 @dataclass(frozen=True)
@@ -60,6 +60,56 @@ class EngineEnv:
     aux: np.ndarray
     state_size: int
     obs_dim: int
+    name: str = "env"
+
+
+@dataclass(frozen=True)
+class MultiEngineEnv:
+    """A PettingZoo ``ParallelEnv`` of several agents as the engine for several agents sees it.
+
+    The agents are numbered ``0 .. n_agents - 1`` in the order of the env's ``possible_agents``
+    (``agent_names``). The env's state is a tuple of arrays made by ``make_state()``; the compiled
+    functions receive it whole.
+
+    Attributes
+    ----------
+    reset : compiled function ``reset(state, params, aux, u) -> None``
+        Start an episode; ``u`` (float64, shape ``(n_reset_uniforms,)``) holds the uniforms the
+        env's own ``reset`` draws from its generator, in the order it draws them.
+    step : compiled function ``step(state, actions, live, params, aux, rewards, terminated, truncated) -> None``
+        One ``env.step``: ``actions`` (float64, shape ``(n_agents,)``) holds each live agent's
+        action, already inside its action box; ``live`` (bool) marks the agents in ``env.agents``
+        at the start of the step. Writes, for each live agent, its reward and whether it is
+        terminated or truncated (the env's dictionaries as arrays); entries of agents not live
+        are not read.
+    observe : compiled function ``observe(state, params, k, obs) -> None``
+        Write agent ``k``'s observation (what ``env.step`` / ``env.reset`` return for it) into
+        ``obs`` (float64, shape ``(obs_dim,)``).
+    make_state : callable
+        ``make_state() -> tuple of ndarray``: a fresh state.
+    params, aux : ndarray of float64
+        The env's parameters and any further constant data.
+    n_agents : int
+    obs_dim : int
+        Every agent's observation size.
+    n_reset_uniforms : int
+        Uniforms ``reset`` draws per episode.
+    agent_names : tuple of str
+        ``possible_agents``, in order.
+    name : str
+        For messages.
+    """
+
+    reset: Callable
+    step: Callable
+    observe: Callable
+    make_state: Callable
+    params: np.ndarray
+    aux: np.ndarray
+    n_agents: int
+    obs_dim: int
+    n_reset_uniforms: int
+    agent_names: tuple
     name: str = "env"
 
 
@@ -296,3 +346,242 @@ def run(
     agent._current = None
     agent._pending = None
     return returns, lengths
+
+
+# --------------------------------------------------------------------------------------------------
+# The engine for several agents
+# --------------------------------------------------------------------------------------------------
+#
+# One loop for a MultiEngineEnv and n agents of one class (the same compiled functions), written in
+# the order of :func:`smc_marl.training.train`: every live agent acts (in ``possible_agents``
+# order), the env steps, every agent that was live learns from its own reward and observation.
+# Each agent draws from its own generator and the env from its own, so the interleaving of the
+# agents' draws does not matter and the same seeds give the same run on both paths.
+
+
+def _build_multi_loop(functions, fast):
+    flags = _FAST_FLAGS if fast else {}
+    select, update, greedy, action_of, env_reset, env_step, env_observe = (
+        map(_fast_copy, functions) if fast else functions
+    )
+    grid_index_ = njit(inline="always", **flags)(grid_index.py_func)
+    fill = njit(inline="always", **flags)(_fill)
+
+    @njit(**flags)
+    def loop(
+        tables, hp, counters, rngs, u_sel, u_upd, obs_low, obs_high, n_intervals,
+        env_params, env_aux, state, u_reset, obs, actions, live, rewards, terminated, truncated, s, i,
+        n_episodes, env_rng, learn, returns, lengths,
+    ):  # fmt: skip
+        n = live.shape[0]
+        for ep in range(n_episodes):
+            fill(env_rng, u_reset)
+            env_reset(state, env_params, env_aux, u_reset)
+            for k in range(n):
+                live[k] = True
+                env_observe(state, env_params, k, obs[k])
+                s[k] = grid_index_(obs[k], obs_low[k], obs_high[k], n_intervals[k])
+                if learn:
+                    fill(rngs[k], u_sel)
+                    i[k] = select(tables[k], hp[k], counters[k][0], s[k], u_sel)
+                else:
+                    i[k] = greedy(tables[k], s[k])
+            steps = 0
+            while True:
+                for k in range(n):
+                    if live[k]:
+                        actions[k] = action_of(tables[k], hp[k], s[k], i[k])
+                env_step(state, actions, live, env_params, env_aux, rewards, terminated, truncated)
+                steps += 1
+                any_live = False
+                for k in range(n):
+                    if not live[k]:
+                        continue
+                    returns[k, ep] += rewards[k]
+                    ended = terminated[k] or truncated[k]
+                    if learn:
+                        if terminated[k]:
+                            s2 = s[k]
+                            i2 = i[k]
+                        else:
+                            env_observe(state, env_params, k, obs[k])
+                            s2 = grid_index_(obs[k], obs_low[k], obs_high[k], n_intervals[k])
+                            fill(rngs[k], u_sel)
+                            i2 = select(tables[k], hp[k], counters[k][0], s2, u_sel)
+                        fill(rngs[k], u_upd)
+                        i2 = update(
+                            tables[k], hp[k], counters[k][0], s[k], i[k], rewards[k], s2, i2, terminated[k], u_upd
+                        )
+                        if ended:
+                            counters[k][0] += 1
+                        s[k] = s2
+                        i[k] = i2
+                    elif not ended:
+                        env_observe(state, env_params, k, obs[k])
+                        s[k] = grid_index_(obs[k], obs_low[k], obs_high[k], n_intervals[k])
+                        i[k] = greedy(tables[k], s[k])
+                    if ended:
+                        live[k] = False
+                    else:
+                        any_live = True
+                if not any_live:
+                    break
+            lengths[ep] = steps
+
+    return loop
+
+
+_MULTI_LOOPS = {}
+
+
+def _multi_loop_for(functions, args, fast=True):
+    key = (functions, fast)
+    loop = _MULTI_LOOPS.get(key)
+    if loop is None:
+        if not fast:
+            loop = _build_multi_loop(functions, fast)
+        else:
+            try:
+                loop = _build_multi_loop(functions, fast)
+                loop.compile(tuple(numba.typeof(a) for a in args))
+            except (numba.core.errors.NumbaError, KeyError) as exc:
+                warnings.warn(
+                    f"the engine runs its slower build for these functions (the fast one failed: "
+                    f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''})",
+                    RuntimeWarning,
+                    stacklevel=3,
+                )
+                loop = _multi_loop_for(functions, args, fast=False)
+        _MULTI_LOOPS[key] = loop
+    return loop
+
+
+def _agent_functions(agent):
+    return (agent._select_fn, agent._update_fn, agent._greedy_fn, agent._action_fn)
+
+
+def run_multi(
+    agents, env: MultiEngineEnv, episodes, seed=None, *, learn=True, env_rng=None, progress=False, chunk=None,
+    callback=None, fast=True,
+):  # fmt: skip
+    """Run ``episodes`` whole episodes of several agents on ``env`` in compiled code.
+
+    The same run as :func:`smc_marl.train` (or, with ``learn=False``, :func:`smc_marl.evaluate`)
+    on the env's PettingZoo version with the same seeds: the same returns and lengths, and every
+    agent left with the same tables, trial counter and generator state
+    (``tests/test_engine_multi.py``).
+
+    Parameters
+    ----------
+    agents : dict of str to agent
+        One agent per name in ``env.agent_names``, all of one class and built with the same
+        compiled functions (the loop calls one set of functions for all; for a mix of classes use
+        :func:`smc_marl.train`). Their tables, counters and generators advance in place.
+    env : MultiEngineEnv
+        For example ``envs.multi_boat_v0.engine_env(n_boats=2)`` or
+        ``envs.continuous_games_v0.engine_env("matcher_mismatcher")``.
+    episodes : int
+        Number of episodes.
+    seed : int or None
+        Seeds the env's generator as ``env.reset(seed=seed)`` does (ignored if ``env_rng`` is given).
+    learn : bool, default True
+        False runs the greedy policies without learning.
+    env_rng : numpy.random.Generator, optional
+        Continue an env generator from an earlier call.
+    progress : bool, default False
+        Show a progress bar.
+    chunk : int, optional
+        Episodes per compiled call; default 1 with a callback (it then runs after every episode,
+        as :func:`smc_marl.train`'s), 1000 with a bar, else all episodes in one call.
+    callback : callable, optional
+        ``callback(episode, agents)`` after each chunk, ``episode`` the index of its last episode
+        (for snapshots of the policies, e.g. :class:`smc_marl.metrics.AveragePolicy`).
+    fast : bool, default True
+        As for :func:`run`.
+
+    Returns
+    -------
+    History
+        ``returns[name]`` per agent, ``lengths`` (env steps per episode).
+    """
+    from tqdm.auto import tqdm
+
+    from .training import History
+
+    if isinstance(episodes, bool) or not isinstance(episodes, (int, np.integer)) or episodes < 0:
+        raise ValueError(f"episodes must be an integer >= 0, got {episodes!r}")
+    if not isinstance(env, MultiEngineEnv):
+        raise ValueError(f"env must be a MultiEngineEnv (an env module's engine_env(...)), got {type(env).__name__}")
+    names = list(env.agent_names)
+    if not isinstance(agents, dict) or not agents:
+        raise ValueError("agents must be a non-empty dict from agent name to agent")
+    unknown = sorted(set(agents) - set(names))
+    if unknown:
+        raise ValueError(f"unknown agent names {unknown}; the env's agents are {names}")
+    missing = sorted(set(names) - set(agents))
+    if missing:
+        raise ValueError(f"no agent given for {missing}; every one of {names} needs one")
+    ordered = [agents[name] for name in names]
+    if len({id(a) for a in ordered}) != len(ordered):
+        raise ValueError("each agent name needs its own agent object (one object was given for several names)")
+    functions = _agent_functions(ordered[0])
+    for name, a in zip(names, ordered):
+        if _agent_functions(a) != functions or type(a) is not type(ordered[0]):
+            raise ValueError(
+                f"the engine for several agents runs agents of one class with the same compiled functions; "
+                f"{name!r} is a {type(a).__name__} unlike {names[0]!r} ({type(ordered[0]).__name__}); "
+                f"use smc_marl.train for a mix"
+            )
+        disc = a.discretizer
+        if disc.discrete:
+            raise ValueError(f"the engine needs Box observation spaces ({name!r}'s is Discrete)")
+        if disc.low.shape[0] != env.obs_dim:
+            raise ValueError(f"{name!r} observes {disc.low.shape[0]} variables but {env.name} gives {env.obs_dim}")
+    if chunk is None:
+        chunk = 1 if callback is not None else (1000 if progress else max(episodes, 1))
+    elif isinstance(chunk, bool) or not isinstance(chunk, (int, np.integer)) or chunk < 1:
+        raise ValueError(f"chunk must be an integer >= 1, got {chunk!r}")
+    if env_rng is None:
+        env_rng = make_env_rng(seed)
+    n = len(ordered)
+    tables = tuple(a._tables for a in ordered)
+    hp = tuple(a._hp for a in ordered)
+    counters = tuple(a.counters for a in ordered)
+    rngs = tuple(a.rng for a in ordered)
+    obs_low = np.stack([a.discretizer.low for a in ordered])
+    obs_high = np.stack([a.discretizer.high for a in ordered])
+    n_intervals = np.stack([a.discretizer.n_intervals for a in ordered])
+    u_sel = np.empty(ordered[0].n_select_uniforms)
+    u_upd = np.empty(ordered[0].n_update_uniforms)
+    state = env.make_state()
+    u_reset = np.empty(env.n_reset_uniforms)
+    obs = np.zeros((n, env.obs_dim))
+    actions = np.zeros(n)
+    live = np.zeros(n, dtype=np.bool_)
+    rewards = np.zeros(n)
+    terminated = np.zeros(n, dtype=np.bool_)
+    truncated = np.zeros(n, dtype=np.bool_)
+    s = np.zeros(n, dtype=np.int64)
+    i = np.zeros(n, dtype=np.int64)
+    returns = np.zeros((n, episodes))
+    lengths = np.zeros(episodes, dtype=np.int64)
+    functions = functions + (env.reset, env.step, env.observe)
+    bar = tqdm(total=episodes, desc=f"{type(ordered[0]).__name__} x{n} on {env.name}", disable=not progress, leave=False)
+    done = 0
+    while done < episodes:
+        m = min(chunk, episodes - done)
+        args = (
+            tables, hp, counters, rngs, u_sel, u_upd, obs_low, obs_high, n_intervals,
+            env.params, env.aux, state, u_reset, obs, actions, live, rewards, terminated, truncated, s, i,
+            m, env_rng, bool(learn), returns[:, done:done + m], lengths[done:done + m],
+        )  # fmt: skip
+        _multi_loop_for(functions, args, fast=fast)(*args)
+        done += m
+        bar.update(m)
+        if callback is not None:
+            callback(done - 1, agents)
+    bar.close()
+    for a in ordered:
+        a._current = None
+        a._pending = None
+    return History(returns={name: returns[k] for k, name in enumerate(names)}, lengths=lengths)
