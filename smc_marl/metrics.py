@@ -18,11 +18,19 @@ response is found by a fine grid search over the player's interval:
 - :func:`best_response`: the best action on the grid (and its value) against the others;
 - :func:`nash_conv`: ``sum_i (max_a E[u_i(a, a_-i)] - E[u_i])``, 0 exactly at a Nash equilibrium;
   :func:`best_response_gains` gives the terms;
-- :func:`equilibrium_distance`: each player's 1-Wasserstein distance to an equilibrium strategy.
+- :func:`equilibrium_distance`: each player's 1-Wasserstein distance to an equilibrium strategy,
+  exact also against a continuous one (:func:`wasserstein_1`);
+- references to compare a NashConv with: :func:`pure_play_nash_conv` (the smallest NashConv of a
+  pure profile) and :func:`uniform_nash_conv` (the NashConv of uniform random play).
 
 The games are :class:`envs.continuous_games_v0.ContinuousGame` objects, or anything with ``low``,
 ``high`` (one bound per player) and a broadcasting ``payoff(*actions) -> (u_0, u_1, ...)``.
 Metrics are in the game's own payoff units (not the env's scaled rewards).
+
+A continuous strategy (:class:`envs.continuous_games_v0.ContinuousStrategy`, or any object with
+``low``, ``high``, a vectorised ``quantile`` and ``cdf_integral`` and a ``discretise()`` method)
+is accepted wherever a policy is; it enters expectations and best responses as its finite
+discretisation, and :func:`wasserstein_1` as its exact distribution function.
 """
 
 from __future__ import annotations
@@ -40,10 +48,22 @@ __all__ = [
     "wasserstein_1",
     "equilibrium_distance",
     "policy_mean",
+    "uniform_policy",
+    "pure_play_nash_conv",
+    "uniform_nash_conv",
 ]
 
 DEFAULT_GRID = 4001
 """Points of the best-response grid over each player's interval (step 1/4000 of its width)."""
+
+PURE_GRID = 401
+"""Points per player of the grid of pure profiles of :func:`pure_play_nash_conv`."""
+
+UNIFORM_ATOMS = 2000
+"""Atoms of the discretised uniform policy of :func:`uniform_nash_conv` (:func:`uniform_policy`)."""
+
+_CHUNK = 1 << 21
+"""Payoff evaluations per block in :func:`best_response` (bounds its memory to a few tens of MB)."""
 
 _CONSTANT_OBS = np.zeros(1)
 
@@ -117,8 +137,14 @@ def policy_of(agent, obs=None):
     raise ValueError(f"cannot read a policy from {agent!r}: expected an agent or (support, probabilities)")
 
 
+def _is_continuous(p):
+    return hasattr(p, "cdf_integral") and hasattr(p, "quantile") and hasattr(p, "discretise")
+
+
 def _read(p):
-    """A policy from a ``(support, probabilities)`` tuple, a number, or an agent."""
+    """A policy from a ``(support, probabilities)`` tuple, a number, a continuous strategy, or an agent."""
+    if _is_continuous(p):
+        return as_policy(tuple(p.discretise()))
     if isinstance(p, tuple) or isinstance(p, (float, int, np.floating, np.integer)) or isinstance(p, np.ndarray):
         return as_policy(p)
     return policy_of(p)
@@ -199,12 +225,16 @@ def best_response(game, i, policies, n_grid=DEFAULT_GRID):
         raise ValueError(f"n_grid must be an integer >= 2, got {n_grid!r}")
     cand = _grid(game, i, n_grid, pols[i][0])
     idx, grids, probs = _joint(pols, skip=i)
-    args = [None] * len(pols)
-    args[i] = cand[:, None]
-    for k, g in zip(idx, grids):
-        args[k] = g[None, :]
-    u = np.broadcast_to(game.payoff(*args)[i], (cand.size, probs.size))
-    values = u @ probs
+    values = np.empty(cand.size)
+    rows = max(1, _CHUNK // max(probs.size, 1))
+    for start in range(0, cand.size, rows):
+        block = cand[start:start + rows]
+        args = [None] * len(pols)
+        args[i] = block[:, None]
+        for k, g in zip(idx, grids):
+            args[k] = g[None, :]
+        u = np.broadcast_to(game.payoff(*args)[i], (block.size, probs.size))
+        values[start:start + rows] = u @ probs
     best = int(np.argmax(values))
     return float(cand[best]), float(values[best])
 
@@ -238,7 +268,39 @@ def nash_conv(game, policies, n_grid=DEFAULT_GRID):
 
 
 def wasserstein_1(policy_a, policy_b):
-    """The 1-Wasserstein (earth mover's) distance between two finite-support distributions on a line."""
+    r"""The 1-Wasserstein (earth mover's) distance between two distributions on a line.
+
+    Parameters
+    ----------
+    policy_a, policy_b : policy or continuous strategy
+        Finite-support policies (:func:`as_policy`); one of the two may be a continuous strategy
+        (``ContinuousStrategy``).
+
+    Returns
+    -------
+    float
+
+    Notes
+    -----
+    Between finite supports: ``scipy.stats.wasserstein_distance``. Against a continuous strategy
+    of distribution function ``F`` on ``[low, high]``, exactly (up to rounding) from
+
+    .. math::
+
+        W_1 = \int_{-\infty}^{\infty} |F_p(x) - F(x)|\, dx ,
+
+    with ``F_p`` the policy's step distribution function: on each interval ``[a, b]`` between
+    consecutive support points and ``low``, ``high``, ``F_p = c`` is constant and ``F - c``
+    changes sign once, at ``x* = Q(c)`` clipped to ``[a, b]``, so the integral there is
+    ``c (x* - a) - (G(x*) - G(a)) + (G(b) - G(x*)) - c (b - x*)`` with
+    ``G(x) = int_{-inf}^x F`` (the strategy's ``cdf_integral`` on ``[low, high]``, 0 below,
+    slope 1 above).
+    """
+    a_cont, b_cont = _is_continuous(policy_a), _is_continuous(policy_b)
+    if a_cont and b_cont:
+        raise ValueError("wasserstein_1 takes at most one continuous strategy")
+    if a_cont or b_cont:
+        return _w1_to_continuous(policy_b if a_cont else policy_a, policy_a if a_cont else policy_b)
     from scipy.stats import wasserstein_distance
 
     sa, pa = as_policy(policy_a)
@@ -246,12 +308,32 @@ def wasserstein_1(policy_a, policy_b):
     return float(wasserstein_distance(sa, sb, pa, pb))
 
 
+def _w1_to_continuous(policy, strategy):
+    """:func:`wasserstein_1` of a finite-support policy and a continuous strategy (see its Notes)."""
+    s, p = as_policy(policy)
+    xs, inverse = np.unique(s, return_inverse=True)
+    cum = np.concatenate([[0.0], np.minimum(np.cumsum(np.bincount(inverse, weights=p)), 1.0)])
+    lo, hi = float(strategy.low), float(strategy.high)
+    cuts = np.unique(np.concatenate([xs, [lo, hi]]))
+    a, b = cuts[:-1], cuts[1:]
+    c = cum[np.searchsorted(xs, a, side="right")]  # F_p on [a, b)
+
+    def G(x):
+        return np.asarray(strategy.cdf_integral(np.clip(x, lo, hi)), dtype=np.float64) + np.maximum(x - hi, 0.0)
+
+    x_star = np.clip(np.asarray(strategy.quantile(c), dtype=np.float64), a, b)
+    g_a, g_s, g_b = G(a), G(x_star), G(b)
+    pieces = c * (x_star - a) - (g_s - g_a) + (g_b - g_s) - c * (b - x_star)
+    return float(pieces.sum())
+
+
 def equilibrium_distance(game, policies, equilibrium=None):
     """Each player's 1-Wasserstein distance from its policy to its equilibrium strategy.
 
     For a pure equilibrium ``a*`` this is ``E|a - a*|`` under the policy; for the mixed one of
     matcher/mismatcher it also measures how far the mismatcher's mixture is from half on 0 and half
-    on 1.
+    on 1; against a continuous equilibrium strategy it is computed exactly from its distribution
+    function (``Equilibrium.strategy``, :func:`wasserstein_1`), not from its discretisation.
 
     Parameters
     ----------
@@ -269,7 +351,8 @@ def equilibrium_distance(game, policies, equilibrium=None):
     if isinstance(equilibrium, (int, np.integer)):
         equilibrium = game.equilibria[int(equilibrium)]
     pols = _policies(game, policies)
-    return np.array([wasserstein_1(pols[i], equilibrium.policy(i)) for i in range(len(pols))])
+    target = getattr(equilibrium, "strategy", equilibrium.policy)
+    return np.array([wasserstein_1(pols[i], target(i)) for i in range(len(pols))])
 
 
 def policy_mean(policy):
@@ -277,3 +360,107 @@ def policy_mean(policy):
     s, p = as_policy(policy)
     return float(np.dot(s, p))
 
+
+
+# --------------------------------------------------------------------------------------------------
+# References: pure play and uniform random play
+# --------------------------------------------------------------------------------------------------
+
+
+def uniform_policy(low, high, n_atoms=UNIFORM_ATOMS):
+    """The uniform distribution on ``[low, high]`` discretised: atoms at the midpoints of ``n_atoms`` equal cells.
+
+    These are its midpoint quantiles, of probability ``1 / n_atoms`` each (1-Wasserstein distance
+    ``(high - low) / (4 n_atoms)`` from the uniform).
+    """
+    if isinstance(n_atoms, (bool, np.bool_)) or not isinstance(n_atoms, (int, np.integer)) or n_atoms < 1:
+        raise ValueError(f"n_atoms must be an integer >= 1, got {n_atoms!r}")
+    n = int(n_atoms)
+    return low + (high - low) * (np.arange(n) + 0.5) / n, np.full(n, 1.0 / n)
+
+
+def pure_play_nash_conv(game, n_grid=PURE_GRID, n_br_grid=DEFAULT_GRID):
+    r"""The smallest NashConv of a pure profile: what a learner that ends deterministic can reach.
+
+    An estimate: the minimum over the ``n_grid x n_grid`` grid of pure profiles (each player's
+    interval, ends included), each profile's NashConv with best responses on the ``n_br_grid``
+    grid and the profile grid (as :func:`nash_conv`). The grid minimum may exceed the infimum by
+    the NashConv's variation over one profile-grid step, and each value may fall short of the
+    true one by the payoff's variation over one best-response step.
+
+    Parameters
+    ----------
+    game : ContinuousGame
+        Two players.
+    n_grid : int, default PURE_GRID
+        Profile-grid points per player, ``>= 2``.
+    n_br_grid : int, default DEFAULT_GRID
+        Best-response grid points, ``>= 2``.
+
+    Returns
+    -------
+    value : float
+    profile : ndarray of float64, shape (2,)
+        The grid profile attaining it (the first in row-major order among ties).
+
+    Notes
+    -----
+    The infimum over pure profiles, where it is analytic (game keywords as in ``make_game``):
+
+    - matcher/mismatcher: ``max(a_0^2, (1 - a_0)^2) >= 1/4`` (at ``a_0 = 1/2``);
+    - bilinear pennies, Cournot, max of two quadratics: 0 (pure equilibria; Cournot's
+      ``(A - C) / (3 B)`` lies off the default grid);
+    - all-pay auction: every pure profile has NashConv ``v`` (a supremum: the best reply to a bid
+      is to outbid it by an arbitrarily small amount);
+    - asymmetric all-pay auction: ``min(v_0, v_1) = v_1`` (player 0 at ``v_1`` above player 1);
+    - silent duel: :math:`\max(x^2, 1 - 2x) + \max(y^2, 1 - 2y) \ge 2 (\sqrt 2 - 1)^2`
+      (both at :math:`\sqrt 2 - 1`).
+    """
+    if len(game.low) != 2:
+        raise ValueError(f"pure_play_nash_conv needs a two-player game, got {len(game.low)} players")
+    for name, n in (("n_grid", n_grid), ("n_br_grid", n_br_grid)):
+        if isinstance(n, (bool, np.bool_)) or not isinstance(n, (int, np.integer)) or n < 2:
+            raise ValueError(f"{name} must be an integer >= 2, got {n!r}")
+    g0 = np.linspace(game.low[0], game.high[0], int(n_grid))
+    g1 = np.linspace(game.low[1], game.high[1], int(n_grid))
+    c0 = _grid(game, 0, n_br_grid, g0)
+    c1 = _grid(game, 1, n_br_grid, g1)
+    best0 = np.max(game.payoff(c0[:, None], g1[None, :])[0], axis=0)  # against each a_1
+    best1 = np.max(game.payoff(g0[:, None], c1[None, :])[1], axis=1)  # against each a_0
+    u0, u1 = game.payoff(g0[:, None], g1[None, :])
+    conv = (best0[None, :] - u0) + (best1[:, None] - u1)
+    k = int(np.argmin(conv))
+    j0, j1 = divmod(k, conv.shape[1])
+    return float(conv[j0, j1]), np.array([g0[j0], g1[j1]])
+
+
+def uniform_nash_conv(game, n_atoms=UNIFORM_ATOMS, n_grid=DEFAULT_GRID):
+    r"""NashConv of uniform random play: each player uniform on its interval (:func:`uniform_policy`).
+
+    Parameters
+    ----------
+    game : ContinuousGame
+    n_atoms : int, default UNIFORM_ATOMS
+        Atoms of each discretised uniform policy.
+    n_grid : int, default DEFAULT_GRID
+        As in :func:`nash_conv`.
+
+    Returns
+    -------
+    float
+
+    Notes
+    -----
+    Of the continuous uniform profile, where analytic (the discretised one differs by
+    ``O(1/n_atoms)``):
+
+    - matcher/mismatcher: 1/4 (as good as the best pure play);
+    - bilinear pennies: 0 (any profile with mean-zero actions is an equilibrium);
+    - Cournot: ``7 (A - C)^2 / (24 B)``;
+    - all-pay auction: 0 (it is the equilibrium);
+    - asymmetric all-pay auction: ``(v_0^2 - v_1^2) / (2 v_0)``;
+    - silent duel: :math:`\sqrt 2 - 1` (each earns :math:`1/\sqrt 2 - 1/2` by firing at
+      :math:`1/\sqrt 2`).
+    """
+    pols = [uniform_policy(game.low[i], game.high[i], n_atoms) for i in range(len(game.low))]
+    return nash_conv(game, pols, n_grid)

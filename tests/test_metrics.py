@@ -4,7 +4,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from envs.continuous_games_v0 import GAME_NAMES, make_game
+from envs.continuous_games_v0 import EQUILIBRIUM_ATOMS, GAME_NAMES, make_game, silent_duel_strategy, uniform_strategy
 from smc_marl import ContinuousQLearning, DiscreteSarsa, SMCLearner, TileCodingSarsa
 from smc_marl.metrics import (
     as_policy,
@@ -15,6 +15,9 @@ from smc_marl.metrics import (
     nash_conv,
     policy_mean,
     policy_of,
+    pure_play_nash_conv,
+    uniform_nash_conv,
+    uniform_policy,
     wasserstein_1,
 )
 
@@ -39,9 +42,27 @@ def mix(points, probs):
 def test_documented_equilibria_have_nashconv_zero(name):
     game = make_game(name)
     for eq in game.equilibria:
-        assert nash_conv(game, eq.policies()) == pytest.approx(0.0, abs=1e-12)
-        np.testing.assert_allclose(expected_payoffs(game, eq.policies()), eq.values, atol=1e-12)
-        np.testing.assert_array_equal(equilibrium_distance(game, eq.policies(), eq), [0.0, 0.0])
+        if eq.strategies is None:
+            assert nash_conv(game, eq.policies()) == pytest.approx(0.0, abs=1e-12)
+            np.testing.assert_allclose(expected_payoffs(game, eq.policies()), eq.values, atol=1e-12)
+            np.testing.assert_array_equal(equilibrium_distance(game, eq.policies(), eq), [0.0, 0.0])
+            continue
+        # A continuous equilibrium, through its discretisation into n atoms of mass 1/n: a player
+        # gains by moving just ahead of one of the opponent's atoms (outbidding it, firing just
+        # before it) at most the payoff's jump at a tie (<= sup |u|) times 1/n, so
+        # NashConv <= 2 sup|u| / n. Measured (n = 2000): all-pay 5.0e-4 (= v/n), asymmetric
+        # all-pay 3.75e-4 (= (v0 + v1) / (2n)), silent duel 9.96e-4.
+        n = EQUILIBRIUM_ATOMS
+        assert 0.0 <= nash_conv(game, eq.policies()) <= 2 * game.max_abs_payoff / n
+        np.testing.assert_allclose(expected_payoffs(game, eq.policies()), eq.values, atol=game.max_abs_payoff / n)
+        # the distance is to the continuous strategy, exactly: the discretisation's own, at most
+        # (high - low) / (2n), and (high - low) / (4n) for a uniform
+        d = equilibrium_distance(game, eq.policies(), eq)
+        for i in range(2):
+            st = eq.strategies[i]
+            assert 0.0 < d[i] <= (st.high - st.low) / (2 * n)
+            if st.label.startswith("uniform"):
+                assert d[i] == pytest.approx((st.high - st.low) / (4 * n), rel=1e-9)
 
 
 def test_off_grid_equilibrium_is_still_zero():
@@ -136,6 +157,50 @@ def test_equilibrium_distance():
     assert policy_mean(mix([0, 1], [0.25, 0.75])) == 0.75
 
 
+def test_wasserstein_to_a_continuous_strategy_by_hand():
+    # a point mass at 0 against the uniform on [0, v]: int_0^v (1 - x / v) dx = v / 2, exactly
+    for v in (1.0, 2.0, 3.0, 0.5):
+        assert wasserstein_1(0.0, uniform_strategy(0.0, v)) == v / 2
+        assert wasserstein_1(uniform_strategy(0.0, v), 0.0) == v / 2  # either order
+    assert wasserstein_1(0.0, uniform_strategy(0.0, 0.3)) == pytest.approx(0.15, abs=1e-16)
+    # a point mass at c: E|U - c| = ((c - lo)^2 + (hi - c)^2) / (2 (hi - lo)); outside: |c - mean|
+    assert wasserstein_1(0.25, uniform_strategy(0.0, 1.0)) == pytest.approx((0.0625 + 0.5625) / 2, abs=1e-15)
+    assert wasserstein_1(-2.0, uniform_strategy(0.0, 1.0)) == pytest.approx(2.5, abs=1e-15)
+    assert wasserstein_1(7.0, uniform_strategy(0.0, 1.0)) == pytest.approx(6.5, abs=1e-15)
+    # the uniform's n midpoint quantiles: n cells, each int |x - mid| over a cell of width w / n
+    for n in (1, 10, 2000):
+        w = 4.0
+        assert wasserstein_1(uniform_policy(-1.0, 3.0, n), uniform_strategy(-1.0, 3.0)) == pytest.approx(
+            w / (4 * n), rel=1e-9
+        )
+    # the silent duel's strategy against a point mass at its mean 1/2: E|T - 1/2|, with
+    # int_{1/3}^{1/2} F = G(1/2): 2 G(1/2) + (1 - 1/2) - (mean - 1/3) ... computed directly
+    st = silent_duel_strategy()
+    g_half = st.cdf_integral(0.5)  # = 9/16 + 1/4 - 3/4 = 1/16
+    assert g_half == pytest.approx(1 / 16)
+    # E|T - c| = int_{lo}^{c} F + int_{c}^{hi} (1 - F) = 2 G(c) + (hi - c) - G(hi)
+    assert wasserstein_1(0.5, st) == pytest.approx(2 / 16 + 0.5 - st.cdf_integral(1.0), abs=1e-15)
+    with pytest.raises(ValueError, match="at most one continuous"):
+        wasserstein_1(st, st)
+
+
+@pytest.mark.parametrize("name", ["all_pay_auction", "asymmetric_all_pay_auction", "silent_duel"])
+def test_wasserstein_exact_against_a_fine_discretisation(name):
+    # random finite policies: the exact distance to F and scipy's distance to F's discretisation
+    # into m atoms differ by at most the discretisation's own distance, (high - low) / (2 m)
+    rng = np.random.default_rng(1)
+    game = make_game(name)
+    m = 100_000
+    for i in range(2):
+        st = game.equilibrium.strategies[i]
+        fine = st.discretise(m)
+        for _ in range(5):
+            pol = (rng.uniform(game.low[i], game.high[i], 6), rng.dirichlet(np.ones(6)))
+            assert wasserstein_1(pol, st) == pytest.approx(wasserstein_1(pol, fine), abs=(st.high - st.low) / (2 * m))
+    # equilibrium_distance reads the continuous strategy: bids of 0 are v/2 from the uniform on [0, v]
+    np.testing.assert_allclose(equilibrium_distance(make_game("all_pay_auction", v=2.0), [0.0, 0.0]), [1.0, 1.0])
+
+
 # ---------------------------------------------------------------------------------------------------
 # Agents as policies
 # ---------------------------------------------------------------------------------------------------
@@ -189,6 +254,72 @@ def test_nash_conv_reads_agents():
 def test_bad_policies(bad):
     with pytest.raises(ValueError):
         as_policy(bad)
+
+
+# ---------------------------------------------------------------------------------------------------
+# References: pure play and uniform random play
+# ---------------------------------------------------------------------------------------------------
+# Measured with the defaults (401 x 401 pure profiles, 4001-point best responses, 2000 uniform atoms):
+#   game                        pure play    uniform
+#   matcher_mismatcher          0.25         0.25
+#   bilinear_pennies            0            0
+#   cournot                     2.2e-6       0.291667
+#   max_of_two_quadratics       0            6.7396
+#   all_pay_auction             0.9995       5.0e-4
+#   asymmetric_all_pay_auction  0.4996       0.375
+#   silent_duel                 0.34374      0.414214
+
+SQ2 = np.sqrt(2.0)
+# the analytic figures (the docstrings' formulas) and how far the grid estimates may be from them
+REFERENCES = {
+    "matcher_mismatcher": (0.25, 1e-12, 0.25, 1e-9),
+    "bilinear_pennies": (0.0, 1e-12, 0.0, 1e-12),
+    "cournot": (0.0, 1e-5, 7 / 24, 1e-6),  # q* = 1/3 is off the 401-grid
+    "max_of_two_quadratics": (0.0, 1e-12, None, None),
+    # the pure figures are suprema approached within one best-response step (1/4000) per player;
+    # the uniform ones within 2 sup|u| / 2000 (as the discretised equilibria)
+    "all_pay_auction": (1.0, 1e-3, 0.0, 1e-3),
+    "asymmetric_all_pay_auction": (0.5, 1e-3, (1 - 0.25) / 2, 1e-3),
+    "silent_duel": (2 * (SQ2 - 1) ** 2, 1e-3, SQ2 - 1, 1e-3),
+}
+
+
+@pytest.mark.parametrize("name", GAME_NAMES)
+def test_pure_play_and_uniform_references(name):
+    game = make_game(name)
+    pure, tol_p, uni, tol_u = REFERENCES[name]
+    value, profile = pure_play_nash_conv(game)
+    assert value == pytest.approx(pure, abs=tol_p)
+    assert value == pytest.approx(nash_conv(game, list(profile)), abs=1e-12)  # the same NashConv
+    if uni is not None:
+        assert uniform_nash_conv(game) == pytest.approx(uni, abs=tol_u)
+
+
+def test_reference_details():
+    # matcher/mismatcher: NashConv max(a0^2, (1 - a0)^2) is least at a0 = 1/2, whatever a1
+    value, profile = pure_play_nash_conv(MM)
+    assert profile[0] == 0.5 and value == 0.25
+    # Cournot scaled: 7 (A - C)^2 / (24 B), less (A - C)^2 / B * 2 / (12 n^2) (each discretised
+    # uniform's variance is 1 / (12 n^2) of its squared width short of the uniform's)
+    assert uniform_nash_conv(make_game("cournot", A=3.0, B=2.0, C=1.0), n_atoms=200) == pytest.approx(
+        7 * 4 / 48 - 2 * 2 / (12 * 200**2), abs=1e-12
+    )
+    # the coarse profile grid: never below the fine one's value at the same profiles
+    assert pure_play_nash_conv(MM, n_grid=3)[0] == 0.25
+    s, p = uniform_policy(0.0, 2.0, 4)
+    np.testing.assert_array_equal(s, [0.25, 0.75, 1.25, 1.75])
+    np.testing.assert_array_equal(p, [0.25] * 4)
+    # a continuous strategy is read as its discretisation
+    eq = make_game("all_pay_auction").equilibrium
+    assert nash_conv(make_game("all_pay_auction"), list(eq.strategies)) == nash_conv(
+        make_game("all_pay_auction"), eq.policies()
+    )
+    with pytest.raises(ValueError, match="n_grid"):
+        pure_play_nash_conv(MM, n_grid=1)
+    with pytest.raises(ValueError, match="n_br_grid"):
+        pure_play_nash_conv(MM, n_br_grid=1.5)
+    with pytest.raises(ValueError, match="n_atoms"):
+        uniform_policy(0.0, 1.0, 0)
 
 
 def test_bad_calls():
