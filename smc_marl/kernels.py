@@ -24,6 +24,7 @@ Beyond the paper (the switches of :class:`~smc_marl.agents.SMCLearner`, off in i
 adaptive tempering to a target N_eff           :func:`ess_tempered_weights`
 kernel minimum width (regularised PF)          :func:`widen_kernels`
 child value from the neighbouring samples      :func:`interpolated_value`
+Boltzmann density over the samples' cells      :func:`cell_widths`, :func:`cell_boltzmann_weights`
 =============================================  ==========================================
 
 The functions are compiled with ``inline="always"``: numba copies their code into the compiled
@@ -56,6 +57,8 @@ __all__ = [
     "ess_tempered_weights",
     "widen_kernels",
     "interpolated_value",
+    "cell_widths",
+    "cell_boltzmann_weights",
 ]
 
 
@@ -560,3 +563,77 @@ def interpolated_value(actions, values, x):
         return 0.5 * (values[j] + values[j + 1])
     t = (x - actions[j]) / gap
     return values[j] + t * (values[j + 1] - values[j])
+
+
+@njit(cache=True, inline="always")
+def cell_widths(samples, low, high, out):
+    """The width of each sample's cell: from the midpoint with its left neighbour to the one with its right.
+
+    Parameters
+    ----------
+    samples : ndarray of float64, shape (N,)
+        Sorted, inside ``[low, high]``, ``N >= 1``.
+    low, high : float
+        Action bounds; the first cell starts at ``low``, the last ends at ``high``.
+    out : ndarray of float64, shape (N,)
+        Written with the widths; they sum to ``high - low``.
+
+    Notes
+    -----
+    The cells tile ``[low, high]`` (a Voronoi partition of the interval). Unlike Eq. 6's kernels
+    the boundary cells end at the bounds, and coincident samples split one cell (the inner copies
+    get width 0).
+    """
+    n = samples.shape[0]
+    left = low
+    for i in range(n):
+        right = high if i == n - 1 else 0.5 * (samples[i] + samples[i + 1])
+        out[i] = right - left
+        left = right
+    return out
+
+
+@njit(cache=True, inline="always")
+def cell_boltzmann_weights(samples, q, tau, low, high, out):
+    """Weights ``w_i = |C_i| exp(q_i / tau) / Z``: the Boltzmann density over the samples' cells.
+
+    Parameters
+    ----------
+    samples : ndarray of float64, shape (N,)
+        Sorted sample actions.
+    q : ndarray of float64, shape (N,)
+        Their values.
+    tau : float
+        Temperature, ``tau > 0``.
+    low, high : float
+        Action bounds.
+    out : ndarray of float64, shape (N,)
+        Written with the weights (may not alias ``samples`` or ``q``).
+
+    Notes
+    -----
+    With ``|C_i|`` the widths of :func:`cell_widths`, ``sum_i w_i f(a_i)`` is the midpoint-rule
+    estimate of ``int f(a) exp(Q(a) / tau) da / int exp(Q(a) / tau) da``: the weights approximate
+    the Boltzmann (logit) density ``pi(a) ∝ exp(Q(a) / tau)`` on ``[low, high]`` whatever the
+    placement of the samples (self-normalised importance sampling with the proposal density
+    estimated by ``1 / (N |C_i|)``). Plain :func:`boltzmann_weights` counts every sample once: a
+    cluster of ``k`` samples then carries ``k`` times the mass of its cell, and each resampling,
+    which clusters samples where the weight is, sharpens the policy. If every weighted cell has
+    width 0 (impossible unless samples coincide at the best value), plain Boltzmann weights are
+    used.
+    """
+    n = q.shape[0]
+    boltzmann_exponentials(q, tau, out)
+    total = 0.0
+    left = low
+    for i in range(n):
+        right = high if i == n - 1 else 0.5 * (samples[i] + samples[i + 1])
+        out[i] *= right - left
+        total += out[i]
+        left = right
+    if total > 0.0:
+        for i in range(n):
+            out[i] /= total
+    else:
+        boltzmann_weights(q, tau, out)
+    return out

@@ -14,7 +14,14 @@ from envs import boat_v0
 from smc_marl import SMCLearner, evaluate, train
 from smc_marl.agents.smc import PAPER, _smc_update, smc_resample_state
 from smc_marl.engine import run
-from smc_marl.kernels import effective_sample_size, ess_tempered_weights, interpolated_value, widen_kernels
+from smc_marl.kernels import (
+    cell_boltzmann_weights,
+    cell_widths,
+    effective_sample_size,
+    ess_tempered_weights,
+    interpolated_value,
+    widen_kernels,
+)
 
 BOAT = boat_v0.parallel_env()
 O, A = BOAT.observation_space("boat_0"), BOAT.action_space("boat_0")
@@ -252,6 +259,34 @@ def test_greedy_by_value_takes_the_best_valued_sample():
     assert b.act(np.array([0.5]), greedy=True)[0] == b.actions[0, 0]
 
 
+def test_cell_widths_tile_the_interval():
+    w = cell_widths(np.array([0.1, 0.2, 0.2, 0.6]), 0.0, 1.0, np.empty(4))
+    np.testing.assert_allclose(w, [0.15, 0.05, 0.2, 0.6])
+    assert math.isclose(w.sum(), 1.0)
+
+
+def test_cell_weights_are_the_boltzmann_density_whatever_the_placement():
+    # Q(a) = a on [0, 1] at tau = 0.5: pi(a) = 2 e^{2a} / (e^2 - 1), whose mean is 1 / (1 - e^-2) - 1 / 2;
+    # the weighted mean of 400 samples matches it for three placements
+    exact = 1.0 / (1.0 - math.exp(-2.0)) - 0.5
+    rng = np.random.default_rng(0)
+    for a in (np.linspace(0, 1, 400), np.sort(rng.random(400)), np.sort(rng.random(400) ** 3)):
+        w = cell_boltzmann_weights(a, a.copy(), 0.5, 0.0, 1.0, np.empty(400))
+        assert abs(np.dot(w, a) - exact) < 5e-3
+        # counting each sample once depends on the placement (the cube clusters samples near 0)
+    plain = np.empty(400)
+    a = np.sort(rng.random(400) ** 3)
+    from smc_marl.kernels import boltzmann_weights
+
+    assert abs(np.dot(boltzmann_weights(a.copy(), 0.5, plain), a) - exact) > 0.1
+
+
+def test_cell_weights_fall_back_when_every_weighted_cell_is_empty():
+    a = np.array([0.0, 0.0, 0.0])
+    w = cell_boltzmann_weights(a, np.array([0.0, 5.0, -1e6]), 1e-3, 0.0, 0.0, np.empty(3))
+    assert np.all(np.isfinite(w)) and math.isclose(w.sum(), 1.0)
+
+
 # ------------------------------------------------------------------------------ checks and paths
 @pytest.mark.parametrize(
     "kw, match",
@@ -269,6 +304,8 @@ def test_greedy_by_value_takes_the_best_valued_sample():
         (dict(resample_gate="some"), "resample_gate"),
         (dict(keep_best=2), "keep_best"),
         (dict(temperature="ess", weight_update="literal"), "weight_update"),
+        (dict(weight_measure="lebesgue"), "weight_measure"),
+        (dict(weight_measure="cells", temperature="ess"), "weight_measure='cells'"),
     ],
 )
 def test_bad_switches_are_refused_by_name(kw, match):
@@ -285,6 +322,7 @@ SWITCHES = {
     "interpolate": dict(child_value="interpolate"),
     "greedy-value": dict(greedy="value"),
     "gate-keep-best": dict(resample_min_visits=2, resample_gate="weighted", keep_best=True),
+    "cells": dict(temperature="schedule", weight_measure="cells", sigma=0.6),
 }
 
 

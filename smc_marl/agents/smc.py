@@ -11,6 +11,7 @@ from .._validation import check_choice, check_flag, check_int, check_real
 from ..kernels import (
     _maximum,
     boltzmann_weights,
+    cell_boltzmann_weights,
     ess_tempered_weights,
     interpolated_value,
     widen_kernels,
@@ -34,8 +35,8 @@ __all__ = ["SMCLearner", "smc_resample_state", "PAPER", "DEFAULTS"]
 (
     _ALPHA0, _ALPHA_DECAY, _GAMMA, _TAU0, _TAU_DECAY, _SIGMA, _LITERAL, _PARENT_KERNEL, _LOW, _HIGH,
     _PER_VISIT, _CHILD_VISITS, _TEMPERING, _ESS_TARGET, _ESS_DECAY, _MIN_VISITS, _UNIFORM_AFTER,
-    _MIN_WIDTH, _INTERPOLATE, _GATE_WEIGHTED, _KEEP_BEST, _ESS_PER_VISIT,
-) = range(22)  # fmt: skip
+    _MIN_WIDTH, _INTERPOLATE, _GATE_WEIGHTED, _KEEP_BEST, _ESS_PER_VISIT, _CELLS,
+) = range(23)  # fmt: skip
 
 #: the stored tempering solution of a state whose weights are greedy (the solver returns inf)
 _GREEDY_B = 1e300
@@ -46,6 +47,7 @@ TEMPERATURES = ("schedule", "ess")
 RESAMPLED_WEIGHTS = ("boltzmann", "uniform")
 CHILD_VALUES = ("parent", "interpolate")
 GREEDY = ("weight", "value")
+WEIGHT_MEASURES = ("samples", "cells")
 RESAMPLE_GATES = ("all", "weighted")
 
 #: The settings of the paper's agent (Table 2 and the readings of session 1): ``SMCLearner.paper``.
@@ -71,6 +73,7 @@ PAPER = dict(
     min_width=0.0,
     child_value="parent",
     greedy="weight",
+    weight_measure="samples",
 )
 
 
@@ -242,6 +245,8 @@ def _smc_update(tables, hp, n_trials, s, i, reward, s2, i2, terminal, u):
             dq[j] = 0.0
         dq[i] = q[s, i] - old
         importance_weight_update(w, dq, tau)
+    elif hp[_CELLS] != 0.0:
+        cell_boltzmann_weights(actions[s], q[s], tau, hp[_LOW], hp[_HIGH], w)
     else:
         boltzmann_weights(q[s], tau, w)
     # resampling when N_eff / N < sigma (Eq. 3), and each sample has been updated often enough
@@ -262,6 +267,8 @@ def _smc_update(tables, hp, n_trials, s, i, reward, s2, i2, terminal, u):
         )  # fmt: skip
         for j in range(n):
             fresh[s, j] = 0.0
+        if hp[_CELLS] != 0.0:
+            cell_boltzmann_weights(actions[s], q[s], tau, hp[_LOW], hp[_HIGH], w)
     cumulative_weights(w, cum[s])
     if resampled and (not terminal) and s2 == s:
         i2 = select_by_weight(cum[s], u[1])
@@ -342,6 +349,11 @@ class SMCLearner(TabularAgent):
         (:func:`~smc_marl.kernels.interpolated_value`).
     greedy : {"weight", "value"}, default "value"
         The greedy (evaluation) action: the sample of highest weight, or of highest value.
+    weight_measure : {"samples", "cells"}, default "samples"
+        What the Boltzmann weights are taken over: each sample once, ``exp(Q_i / tau) / Z`` (the
+        paper), or each sample's cell of the action interval, ``|C_i| exp(Q_i / tau) / Z``
+        (:func:`~smc_marl.kernels.cell_boltzmann_weights`: the Boltzmann *density* on
+        ``[low, high]``, however the samples are placed). Needs ``temperature="schedule"``.
     n_intervals : int or sequence of int, default 10
         Intervals per observation variable.
     seed : int, numpy.random.SeedSequence or None
@@ -473,6 +485,7 @@ class SMCLearner(TabularAgent):
         min_width=0.02,
         child_value="parent",
         greedy="value",
+        weight_measure="samples",
         n_intervals=10,
         seed=None,
     ):
@@ -508,6 +521,13 @@ class SMCLearner(TabularAgent):
         self.min_width = check_real("min_width", min_width, 0.0, 1.0)
         self.child_value = check_choice("child_value", child_value, CHILD_VALUES)
         self.greedy = check_choice("greedy", greedy, GREEDY)
+        self.weight_measure = check_choice("weight_measure", weight_measure, WEIGHT_MEASURES)
+        if self.weight_measure == "cells" and (self.temperature != "schedule" or self.weight_update != "boltzmann"):
+            raise ValueError(
+                f"weight_measure='cells' weights the Boltzmann distribution at tau(N); it needs "
+                f"temperature='schedule' and weight_update='boltzmann', got temperature={temperature!r}, "
+                f"weight_update={weight_update!r}"
+            )
         if self.greedy == "value":
             self._greedy_fn = _smc_greedy_value
         self.n_update_uniforms = self.n_samples + 2
@@ -544,6 +564,7 @@ class SMCLearner(TabularAgent):
                 1.0 if self.resample_gate == "weighted" else 0.0,
                 1.0 if self.keep_best else 0.0,
                 1.0 if self.ess_schedule == "visit" else 0.0,
+                1.0 if self.weight_measure == "cells" else 0.0,
             ]
         )
 
