@@ -44,6 +44,7 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."
 
 from envs import multi_boat_v0  # noqa: E402
 from smc_marl import DiscreteSarsa, SMCLearner, train  # noqa: E402
+from smc_marl.engine import run_multi  # noqa: E402
 from smc_marl.analysis import block_means, bootstrap_mean_ci, final_performance  # noqa: E402
 
 
@@ -82,6 +83,8 @@ class Args:
     """particle snapshots over training"""
     out: str = "runs/selfplay_boats"
     """folder for the pictures and the json file"""
+    engine: bool = True
+    """train in the compiled engine (smc_marl.engine.run_multi: the same numbers as smc_marl.train, faster)"""
 
 
 def _field_docs(cls):
@@ -113,8 +116,9 @@ def parse_args(argv=None) -> Args:
     return Args(**vars(parser.parse_args(argv)))
 
 
-def make_env(args, condition, **kw):
-    return multi_boat_v0.parallel_env(
+def make_env(args, condition, factory=multi_boat_v0.parallel_env, **kw):
+    """The env of ``condition`` (``factory``: ``multi_boat_v0.parallel_env`` or ``multi_boat_v0.engine_env``)."""
+    return factory(
         n_boats=args.n_boats, interaction=(condition == "on"), dock_time=args.dock_time,
         collision_radius=args.collision_radius, observe_quay=args.observe_quay, **kw,
     )
@@ -189,10 +193,17 @@ def run_one(algo, condition, args, seed, want_pictures):
         if want_pictures and (ep + 1) % every == 0:
             snapshot(ep + 1)
 
-    hist = train(env, agents, args.episodes, seed=seed, callback=callback)
+    cb = callback if want_pictures else None
+    if args.engine:
+        engine_env = make_env(args, condition, multi_boat_v0.engine_env)
+        hist = run_multi(agents, engine_env, args.episodes, seed=seed, callback=cb)
+    else:
+        hist = train(env, agents, args.episodes, seed=seed, callback=cb)
     joint = np.sum([hist.returns[n] for n in names], axis=0)
-    eval_env = make_env(args, condition)
-    g_joint, g_events = greedy_events(eval_env, agents, args.eval_episodes, seed=10_000 + seed)
+    g_joint, g_events = float("nan"), {}
+    if args.eval_episodes:
+        eval_env = make_env(args, condition)
+        g_joint, g_events = greedy_events(eval_env, agents, args.eval_episodes, seed=10_000 + seed)
     if want_pictures:
         pictures["after"] = greedy_rollout(shown, agents, starts)
         pictures["snaps"] = snaps

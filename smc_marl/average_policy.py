@@ -96,15 +96,19 @@ class AveragePolicies:
     n_bins : int, default 2000
     start : int, default 0
         Episodes before this index are not added (a burn-in).
+    played : bool, default False
+        Passed to :func:`~smc_marl.metrics.policy_of` (``DiscreteSarsa`` read by its Boltzmann
+        policy).
     """
 
-    def __init__(self, agents, obs=None, n_bins=2000, start=0):
+    def __init__(self, agents, obs=None, n_bins=2000, start=0, played=False):
         if not isinstance(agents, dict) or not agents:
             raise ValueError("agents must be a non-empty dict from agent name to agent")
         if isinstance(start, bool) or not isinstance(start, numbers.Integral) or start < 0:
             raise ValueError(f"start must be an integer >= 0, got {start!r}")
         self.obs = None if obs is None else np.asarray(obs, dtype=np.float64)
         self.start = int(start)
+        self.played = bool(played)
         self.averages = {}
         for name, agent in agents.items():
             space = agent.action_space
@@ -116,7 +120,7 @@ class AveragePolicies:
         if episode < self.start:
             return
         for name, avg in self.averages.items():
-            avg.add(policy_of(agents[name], self.obs))
+            avg.add(policy_of(agents[name], self.obs, played=self.played))
 
     def policy(self, name):
         """Agent ``name``'s average policy, ``(support, probabilities)``."""

@@ -24,7 +24,7 @@ Beyond the paper (the switches of :class:`~smc_marl.agents.SMCLearner`, off in i
 adaptive tempering to a target N_eff           :func:`ess_tempered_weights`
 kernel minimum width (regularised PF)          :func:`widen_kernels`
 child value from the neighbouring samples      :func:`interpolated_value`
-Boltzmann density over the samples' cells      :func:`cell_widths`, :func:`cell_boltzmann_weights`
+Boltzmann density over the samples' cells      :func:`cell_widths`, :func:`cell_bounds`, :func:`cell_boltzmann_weights`
 =============================================  ==========================================
 
 The functions are compiled with ``inline="always"``: numba copies their code into the compiled
@@ -58,6 +58,7 @@ __all__ = [
     "widen_kernels",
     "interpolated_value",
     "cell_widths",
+    "cell_bounds",
     "cell_boltzmann_weights",
 ]
 
@@ -591,6 +592,19 @@ def cell_widths(samples, low, high, out):
         out[i] = right - left
         left = right
     return out
+
+
+@njit(cache=True, inline="always")
+def cell_bounds(samples, low, high, left, right):
+    """The cells of :func:`cell_widths` as absolute bounds ``[left_i, right_i]`` (they tile ``[low, high]``)."""
+    n = samples.shape[0]
+    lft = low
+    for i in range(n):
+        rgt = high if i == n - 1 else 0.5 * (samples[i] + samples[i + 1])
+        left[i] = lft
+        right[i] = rgt
+        lft = rgt
+    return left, right
 
 
 @njit(cache=True, inline="always")

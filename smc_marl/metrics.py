@@ -105,7 +105,7 @@ def as_policy(policy):
     return s, p / p.sum()
 
 
-def policy_of(agent, obs=None):
+def policy_of(agent, obs=None, played=False):
     """An agent's current policy in the cell of ``obs``, as ``(support, probabilities)``.
 
     Parameters
@@ -118,6 +118,9 @@ def policy_of(agent, obs=None):
     obs : array_like, optional
         The observation; default ``[0.]``, the constant observation of
         :mod:`envs.continuous_games_v0`.
+    played : bool, default False
+        Read a value-based agent that has a ``policy(obs)`` method (``DiscreteSarsa``: its
+        Boltzmann policy) by the stochastic policy it plays instead of its greedy action.
 
     Returns
     -------
@@ -129,7 +132,7 @@ def policy_of(agent, obs=None):
         obs = _CONSTANT_OBS
     if isinstance(agent, tuple):
         return as_policy(agent)
-    if isinstance(agent, SMCLearner):
+    if isinstance(agent, SMCLearner) or (played and hasattr(agent, "policy")):
         return as_policy(agent.policy(obs))
     if hasattr(agent, "act"):
         a = np.asarray(agent.act(obs, greedy=True), dtype=np.float64).reshape(-1)

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from envs import multi_boat_v0
+from envs import continuous_games_v0, multi_boat_v0
 from smc_marl import ContinuousQLearning, DiscreteSarsa, SMCLearner, evaluate, train
 from smc_marl.agents.smc import PAPER
 from smc_marl.engine import run_multi
@@ -103,3 +103,21 @@ def test_callback_after_every_episode_as_train():
     run_multi(b, multi_boat_v0.engine_env(n_boats=2), 5, seed=2,
               callback=lambda ep, ag: seen2.append((ep, ag["boat_0"].actions.sum())))  # fmt: skip
     assert seen1 == seen2 and [e for e, _ in seen1] == list(range(5))
+
+
+@pytest.mark.parametrize("game", continuous_games_v0.GAME_NAMES)
+def test_games_engine_equals_train_for_every_game(game):
+    pe = continuous_games_v0.parallel_env(game, max_cycles=10)
+    ee = continuous_games_v0.engine_env(game, max_cycles=10)
+    a = {n: SMCLearner.for_games(pe.observation_space(n), pe.action_space(n), seed=k) for k, n in enumerate(pe.possible_agents)}
+    b = {n: SMCLearner.for_games(pe.observation_space(n), pe.action_space(n), seed=k) for k, n in enumerate(pe.possible_agents)}
+    h1 = train(pe, a, 60, seed=2)
+    h2 = run_multi(b, ee, 60, seed=2)
+    for n in pe.possible_agents:
+        np.testing.assert_array_equal(h1.returns[n], h2.returns[n])
+    _same(a, b)
+
+
+@pytest.mark.parametrize("cls, kw", [(DiscreteSarsa, dict(n_actions=20)), (SMCLearner, PAPER)], ids=["sarsa", "smc-paper"])
+def test_games_engine_equals_train_for_other_learners(cls, kw):
+    _check(continuous_games_v0.parallel_env("silent_duel"), continuous_games_v0.engine_env("silent_duel"), cls, kw, 40)

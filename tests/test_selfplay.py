@@ -86,14 +86,13 @@ def test_cournot_smc_quantities_end_near_the_equilibrium():
 
 
 # ---------------------------------------------------------------------------------------------------
-# Two boats: the interaction costs joint return (slow: about 11 minutes; SMC_MARL_SLOW=1 to run)
+# Two boats: the interaction costs joint return (the full configuration, in the compiled engine)
 # ---------------------------------------------------------------------------------------------------
 
 
-@pytest.mark.skipif(os.environ.get("SMC_MARL_SLOW") != "1", reason="slow (about 11 min): set SMC_MARL_SLOW=1")
 @pytest.mark.parametrize("algo", ["smc", "sarsa"])
 def test_two_boats_interaction_lowers_the_joint_return(algo):
-    args = boats.Args(episodes=20000)
+    args = boats.Args(episodes=20000, eval_episodes=0)
     diff = []
     for seed in SEEDS:
         on = boats.run_one(algo, "on", args, seed, False)[0]

@@ -16,6 +16,7 @@ from smc_marl.agents.smc import PAPER, _smc_update, smc_resample_state
 from smc_marl.engine import run
 from smc_marl.kernels import (
     cell_boltzmann_weights,
+    cell_bounds,
     cell_widths,
     effective_sample_size,
     ess_tempered_weights,
@@ -279,6 +280,24 @@ def test_cell_weights_are_the_boltzmann_density_whatever_the_placement():
     from smc_marl.kernels import boltzmann_weights
 
     assert abs(np.dot(boltzmann_weights(a.copy(), 0.5, plain), a) - exact) > 0.1
+
+
+def test_cell_kernels_move_children_inside_their_parents_cell():
+    # all particles on 0.9 of [-1, 1]: the first cell is [-1, 0.9], the last [0.9, 1]; with cell
+    # weights the first carries (1.9 / 2) of the mass, so most children land anywhere in [-1, 0.9]
+    n = 20
+    a = np.full(n, 0.9)
+    left, right = cell_bounds(a, -1.0, 1.0, np.empty(n), np.empty(n))
+    assert left[0] == -1.0 and right[-1] == 1.0 and np.all(right[:-1] == 0.9)
+    q = np.zeros(n)
+    w = cell_boltzmann_weights(a, q, 1.0, -1.0, 1.0, np.empty(n))
+    np.testing.assert_allclose([w[0], w[-1]], [0.95, 0.05])
+    rng = np.random.default_rng(0)
+    smc_resample_state(a, q, w, np.zeros(n), 1.0, rng.random(), rng.random(n), True, -1.0, 1.0,
+                       np.zeros((5, n)), np.zeros(n, dtype=np.int64), 0.0, False, 0.0, True, False, True)  # fmt: skip
+    assert np.all((a >= -1.0) & (a <= 1.0)) and np.all(np.diff(a) >= 0)
+    assert np.sum(a < 0.9) == 19, a  # systematic resampling: 19 children of the first cell (mass 0.95)
+    assert np.ptp(a[a < 0.9]) > 1.0, a  # spread over it, not piled on 0.9
 
 
 def test_cell_weights_fall_back_when_every_weighted_cell_is_empty():

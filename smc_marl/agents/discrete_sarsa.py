@@ -147,6 +147,16 @@ class DiscreteSarsa(TabularAgent):
         """``Q``, shape ``(n_states, n_actions)``."""
         return self._tables[0]
 
+    def policy(self, obs):
+        """The Boltzmann policy it plays in the cell of ``obs`` at ``tau(N)``: ``(actions, probabilities)``.
+
+        The probabilities with which :meth:`act` draws its action (copies, shape ``(n_actions,)``).
+        """
+        s = self.discretizer(obs)
+        tau = float(decayed(self.tau0, self.tau_decay, self.n_trials))
+        p = boltzmann_exponentials(self.values[s].copy(), tau, np.empty(self.n_actions))
+        return self.action_values.copy(), p / p.sum()
+
     @property
     def visits(self):
         """Updates of each pair ``(s, a_i)`` so far, float64, shape ``(n_states, n_actions)`` (a view).

@@ -25,11 +25,12 @@ from ..kernels import (
     systematic_resample,
     td_update,
     uniform_kernel_bounds,
+    cell_bounds,
 )
 from ..schedules import decayed
 from ._tabular import STEP_SIZES, TabularAgent, schedule_checks
 
-__all__ = ["SMCLearner", "smc_resample_state", "PAPER", "DEFAULTS"]
+__all__ = ["SMCLearner", "smc_resample_state", "PAPER", "DEFAULTS", "GAMES"]
 
 # slots of the hyperparameter array
 (
@@ -80,7 +81,7 @@ PAPER = dict(
 @njit(cache=True)
 def smc_resample_state(
     actions, values, weights, visits, tau, u_comb, u_move, parent_kernel, low, high, scratch, parents,
-    min_width=0.0, interpolate=False, child_visits=0.0, uniform_weights=False, keep_best=False,
+    min_width=0.0, interpolate=False, child_visits=0.0, uniform_weights=False, keep_best=False, cell_kernels=False,
 ):  # fmt: skip
     """Resample and move the samples of one state (Section 3.3), in place.
 
@@ -119,6 +120,11 @@ def smc_resample_state(
     keep_best : bool, default False
         The first child of the highest-valued sample (if it has one) is not moved and keeps that
         sample's value and visit count (elitism): a resampling cannot lose the best action found.
+    cell_kernels : bool, default False
+        Each child moves uniformly inside its parent's *cell* (:func:`~smc_marl.kernels.cell_bounds`:
+        midpoints to the neighbours, the first and last cells reaching the bounds) instead of Eq.
+        6's kernel: with cell-measured weights the children are then drawn from the piecewise
+        uniform density the weights describe.
 
     Notes
     -----
@@ -139,7 +145,14 @@ def smc_resample_state(
     new_v = scratch[4]
     cumulative_weights(weights, cum)
     systematic_resample(cum, u_comb, parents)
-    if parent_kernel:
+    if cell_kernels:
+        cell_bounds(actions, low, high, left, right)
+        if min_width > 0.0:
+            widen_kernels(actions, low, high, min_width, left, right)
+        for k in range(n):
+            p = parents[k]
+            new_a[k] = kernel_move(left[p], right[p], u_move[k])
+    elif parent_kernel:
         uniform_kernel_bounds(actions, low, high, left, right)
         if min_width > 0.0:
             widen_kernels(actions, low, high, min_width, left, right)
@@ -263,7 +276,7 @@ def _smc_update(tables, hp, n_trials, s, i, reward, s2, i2, terminal, u):
         smc_resample_state(
             actions[s], q[s], w, visits[s], tau, u[0], u[2:], hp[_PARENT_KERNEL] != 0.0, hp[_LOW], hp[_HIGH],
             scratch, parents, hp[_MIN_WIDTH] * (hp[_HIGH] - hp[_LOW]), hp[_INTERPOLATE] != 0.0,
-            hp[_CHILD_VISITS], hp[_UNIFORM_AFTER] != 0.0, hp[_KEEP_BEST] != 0.0,
+            hp[_CHILD_VISITS], hp[_UNIFORM_AFTER] != 0.0, hp[_KEEP_BEST] != 0.0, hp[_CELLS] != 0.0,
         )  # fmt: skip
         for j in range(n):
             fresh[s, j] = 0.0
@@ -353,7 +366,9 @@ class SMCLearner(TabularAgent):
         What the Boltzmann weights are taken over: each sample once, ``exp(Q_i / tau) / Z`` (the
         paper), or each sample's cell of the action interval, ``|C_i| exp(Q_i / tau) / Z``
         (:func:`~smc_marl.kernels.cell_boltzmann_weights`: the Boltzmann *density* on
-        ``[low, high]``, however the samples are placed). Needs ``temperature="schedule"``.
+        ``[low, high]``, however the samples are placed); a resampling's children then move
+        inside their parent's cell (``cell_kernels`` of :func:`smc_resample_state`), i.e. they
+        are drawn from that piecewise uniform density. Needs ``temperature="schedule"``.
     n_intervals : int or sequence of int, default 10
         Intervals per observation variable.
     seed : int, numpy.random.SeedSequence or None
@@ -577,6 +592,19 @@ class SMCLearner(TabularAgent):
         """
         return cls(observation_space, action_space, **dict(PAPER, **overrides))
 
+    @classmethod
+    def for_games(cls, observation_space, action_space, **overrides):
+        """The preset for repeated games in self-play (:data:`GAMES`), with ``overrides`` on top.
+
+        Values are true averages of each sample's payoffs (``alpha = 1 / n``), the Boltzmann
+        weights are taken over the samples' cells at a slowly annealed temperature, and
+        resampling draws new samples from the density those weights describe: independent
+        learners of this kind are a payoff-based smooth fictitious play (individual Q-learning,
+        Leslie and Collins 2005). ``docs/selfplay.md`` has the evidence for each
+        setting and what still fails.
+        """
+        return cls(observation_space, action_space, **dict(GAMES, **overrides))
+
     @property
     def actions(self):
         return self._tables[0]
@@ -617,3 +645,32 @@ class SMCLearner(TabularAgent):
 
 #: The library's defaults for the settings that :data:`PAPER` fixes (read from the signature).
 DEFAULTS = {k: p.default for k, p in inspect.signature(SMCLearner.__init__).parameters.items() if k in PAPER}
+
+
+#: The preset for repeated games in self-play (``SMCLearner.for_games``), chosen by the measurements
+#: of ``examples/selfplay_equilibria.py`` (``docs/selfplay.md``): gamma 0 (every round is a one-shot
+#: game); sample values as true averages (``step_size="visit"``, ``alpha = 1 / (1 + n)``, children
+#: keep their parent's count), which makes independent Boltzmann learners a payoff-based smooth
+#: fictitious play (Leslie and Collins 2005); a temperature annealed from 1 towards 0.4 over 2000
+#: trials (rewards in [-10, 10]); Boltzmann weights over the samples' cells
+#: (``weight_measure="cells"``: resampling draws from the density the weights describe, children
+#: moving inside their parent's cell, so it refines the density instead of sharpening it), a
+#: resampling whenever N_eff / N < 0.5 (an evidence gate blocked it for good in the pilots: samples of
+#: small weight are rarely updated), kernels at least 2% of the range wide.
+GAMES = dict(
+    n_samples=20,
+    gamma=0.0,
+    alpha0=1.0,
+    alpha_decay=1.0,
+    step_size="visit",
+    child_visits=1.0,
+    temperature="schedule",
+    tau0=1.0,
+    tau_decay=0.00075,
+    weight_measure="cells",
+    sigma=0.5,
+    resample_min_visits=0,
+    resampled_weights="uniform",
+    min_width=0.02,
+    greedy="value",
+)
