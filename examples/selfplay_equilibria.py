@@ -28,8 +28,9 @@ Learners (``--algos``):
 * ``cql``: ``ContinuousQLearning`` with true averages and ``epsilon = 0.1``, read greedily.
 
 Saved to ``--out``: ``results.json`` (every figure per seed), ``equilibria.md`` (the tables) and,
-for the all-pay auctions and the silent duel, ``density_<game>.png`` (the learned bid density of
-``smc_games`` pooled over seeds against the equilibrium density).
+for the all-pay auctions and the silent duel, ``density_<game>.png`` (the learned strategies of
+``smc_games`` and ``sarsa``, current policies pooled over seeds, as CDFs against the equilibrium's;
+the 1-Wasserstein distance is the area between the curves).
 
 Examples::
 
@@ -83,12 +84,15 @@ class Args:
     """worker processes"""
     out: str = "runs/selfplay_equilibria"
     """folder for results.json, equilibria.md and the density pictures"""
+    plots_only: bool = False
+    """redraw the pictures and tables from <out>/results.json without running"""
 
 
 def parse_args(argv=None) -> Args:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     for f in dataclasses.fields(Args):
-        p.add_argument("--" + f.name.replace("_", "-"), type=type(f.default), default=f.default)
+        kind = (lambda v: v.lower() in ("1", "true", "yes")) if isinstance(f.default, bool) else type(f.default)
+        p.add_argument("--" + f.name.replace("_", "-"), type=kind, default=f.default)
     return Args(**vars(p.parse_args(argv)))
 
 
@@ -138,7 +142,6 @@ def run_one(job):
         w1=equilibrium_distance(g, cur).tolist(), w1_average=equilibrium_distance(g, av).tolist(),
         mean_action=[policy_mean(p) for p in cur], mean_action_average=[policy_mean(p) for p in av],
         policy=[[p[0].tolist(), p[1].tolist()] for p in cur],
-        average_policy=[[p[0].tolist(), p[1].tolist()] for p in av],
     )  # fmt: skip
 
 
@@ -176,37 +179,34 @@ def tables(results, args):
 
 
 def plot_density(path, game, results):
-    """The pooled average-policy density of smc_games against the equilibrium density, per player."""
+    """The learned strategies of smc_games and sarsa (CDFs pooled over seeds) against the equilibrium's."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     g = continuous_games_v0.make_game(game)
-    rs = [r for r in results if r["game"] == game and r["algo"] == "smc_games"]
-    if not rs:
-        return
-    fig, axes = plt.subplots(1, g.n_players, figsize=(5 * g.n_players, 3.4), squeeze=False)
+    fig, axes = plt.subplots(1, g.n_players, figsize=(5 * g.n_players, 3.6), squeeze=False)
     for i, ax in enumerate(axes[0]):
         lo, hi = g.low[i], g.high[i]
-        bins = np.linspace(lo, hi, 41)
-        for key, colour, label in (("policy", "C0", "current (particles)"), ("average_policy", "C1", "average")):
-            s = np.concatenate([np.asarray(r[key][i][0]) for r in rs])
-            w = np.concatenate([np.asarray(r[key][i][1]) for r in rs]) / len(rs)
-            ax.hist(s, bins=bins, weights=w, density=True, histtype="step", color=colour, lw=1.6, label=label)
-        strat = g.equilibrium.strategy(i)
         x = np.linspace(lo, hi, 801)
-        F = np.asarray(strat.cdf(x), dtype=np.float64)
-        dens = np.gradient(F, x)
-        ax.plot(x, dens, "k--", lw=1.2, label="equilibrium")
-        atom = float(F[0])
-        if atom > 1e-9:
-            ax.annotate(f"atom {atom:.2f} at {lo:g}", (lo, 0), xytext=(0.35, 0.8), textcoords="axes fraction",
-                        arrowprops=dict(arrowstyle="->"))  # fmt: skip
+        for algo, colour in (("smc_games", "C0"), ("sarsa", "C2")):
+            rs = [r for r in results if r["game"] == game and r["algo"] == algo]
+            if not rs:
+                continue
+            s = np.concatenate([np.asarray(r["policy"][i][0]) for r in rs])
+            w = np.concatenate([np.asarray(r["policy"][i][1]) for r in rs]) / len(rs)
+            order = np.argsort(s)
+            ax.step(s[order], np.cumsum(w[order]), where="post", color=colour, lw=1.5,
+                    label=f"{algo}, current ({len(rs)} seeds pooled)")  # fmt: skip
+        strat = g.equilibrium.strategy(i)
+        inside = np.clip(x, strat.low, strat.high)  # the strategy's cdf is given on its support only
+        F = np.where(x < strat.low, 0.0, np.where(x > strat.high, 1.0, np.asarray(strat.cdf(inside), dtype=np.float64)))
+        ax.plot(x, F, "k--", lw=1.2, label=f"equilibrium: {strat.label}")
         ax.set_xlabel("action")
-        ax.set_ylabel("density")
-        ax.set_title(f"{game}: player {i}, {len(rs)} seeds pooled")
-        ax.legend(fontsize=8)
+        ax.set_ylabel("cumulative probability")
+        ax.set_title(f"{game}: player {i}")
+        ax.legend(fontsize=7, loc="upper left")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -218,7 +218,10 @@ def main(argv=None):
     jobs = [(g, a, args.seed + k, args) for g in args.games.split(",") for a in args.algos.split(",")
             for k in range(args.seeds)]  # fmt: skip
     t0 = time.time()
-    if args.workers > 1:
+    if args.plots_only:
+        with open(os.path.join(args.out, "results.json")) as f:
+            results = json.load(f)["results"]
+    elif args.workers > 1:
         with ProcessPoolExecutor(args.workers) as pool:
             results = list(pool.map(run_one, jobs))
     else:
@@ -226,8 +229,9 @@ def main(argv=None):
     md = tables(results, args)
     print(md)
     print(f"{len(jobs)} runs in {time.time() - t0:.0f} s")
-    with open(os.path.join(args.out, "results.json"), "w") as f:
-        json.dump(dict(args=dataclasses.asdict(args), results=results), f)
+    if not args.plots_only:
+        with open(os.path.join(args.out, "results.json"), "w") as f:
+            json.dump(dict(args=dataclasses.asdict(args), results=results), f)
     with open(os.path.join(args.out, "equilibria.md"), "w") as f:
         f.write(md)
     for game in args.games.split(","):

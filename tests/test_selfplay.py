@@ -101,3 +101,51 @@ def test_two_boats_interaction_lowers_the_joint_return(algo):
         diff.append(on[-k:].mean() - off[-k:].mean())
     d = _ci(diff)
     assert d[2] < 0.0, f"joint return with minus without interaction, last 10% of training (paired): {d}"
+
+
+# ---------------------------------------------------------------------------------------------------
+# The games preset (SMCLearner.for_games), examples/selfplay_equilibria.py at its full budget
+# ---------------------------------------------------------------------------------------------------
+
+equilibria = _load("selfplay_equilibria")
+
+
+def _eq_runs(game, algo, episodes=2000):
+    args = equilibria.Args(episodes=episodes)
+    return [equilibria.run_one((game, algo, seed, args)) for seed in SEEDS]
+
+
+def test_games_preset_all_pay_auction_ends_within_a_quarter_of_pure_play():
+    from envs import continuous_games_v0
+    from smc_marl.metrics import pure_play_nash_conv
+
+    pure, _ = pure_play_nash_conv(continuous_games_v0.make_game("all_pay_auction"))
+    runs = _eq_runs("all_pay_auction", "smc_games")
+    for key in ("nash_conv", "nash_conv_average"):
+        nc = _ci([r[key] for r in runs])
+        assert nc[2] < pure / 4, f"{key} {nc} against a quarter of pure play {pure / 4}"
+    w1 = _ci([np.mean(r["w1"]) for r in runs])
+    assert w1[2] < 0.1, f"W1 to the uniform equilibrium bids: {w1}"  # a point mass at v/2 has W1 = v/4
+
+
+def test_games_preset_beats_the_first_self_play_settings_on_matcher_mismatcher():
+    new = np.array([r["nash_conv"] for r in _eq_runs("matcher_mismatcher", "smc_games")])
+    old = np.array([r["nash_conv"] for r in _eq_runs("matcher_mismatcher", "smc_docs")])
+    d = _ci(new - old)
+    assert d[2] < 0.0, f"NashConv smc_games minus smc_docs (paired): {d}"
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="does not hold at 2000 episodes: the games preset ends at NashConv 0.081 [0.077, 0.085] on matcher/mismatcher "
+    "(a quarter of pure play is 0.0625), its temperature's quantal-response equilibrium (docs/selfplay.md)",
+)
+def test_games_preset_matcher_mismatcher_within_a_quarter_of_pure_play():
+    nc = _ci([r["nash_conv"] for r in _eq_runs("matcher_mismatcher", "smc_games")])
+    assert nc[2] < 0.0625, f"NashConv {nc}"
+
+
+def test_games_preset_cournot_quantities_end_near_the_equilibrium():
+    runs = _eq_runs("cournot", "smc_games")
+    err = _ci([max(abs(q - 1.0 / 3.0) for q in r["mean_action"]) for r in runs])
+    assert err[2] < 0.05, f"largest |mean quantity - q*| of the two firms: {err}"
