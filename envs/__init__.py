@@ -4,7 +4,8 @@
   ``boat_v0.parallel_env()``, its AEC version ``boat_v0.env()``, Gymnasium ``"smc_marl/Boat-v0"``.
 - :mod:`envs.multi_boat_v0`: several boats on the same river, one berth, collisions.
 - :mod:`envs.continuous_games_v0`: repeated continuous-action normal-form games (matcher /
-  mismatcher, bilinear matching pennies, Cournot, max of two quadratics).
+  mismatcher, bilinear matching pennies, Cournot, max of two quadratics, all-pay auctions, the
+  silent duel).
 - :mod:`envs.minigolf_v0`: the mini-golf task (Penner 2002, as in Tirinzoni et al.'s policy-search
   code), one agent ``"golfer_0"``; Gymnasium ``"smc_marl/MiniGolf-v0"``.
 - :mod:`envs.swing_up_pendulum_v0`: Doya's (2000) swing-up pendulum, one agent ``"pendulum_0"``;

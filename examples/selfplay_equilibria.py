@@ -80,6 +80,8 @@ class Args:
     """initial temperature of smc_games, smc_games_fixed and sarsa (rewards in [-10, 10])"""
     tau_decay: float = GAMES["tau_decay"]
     """temperature decay per trial, tau0 / (1 + tau_decay N)"""
+    smc_overrides: str = ""
+    """JSON dict of SMCLearner keywords applied on top of the preset for smc_games (pilots)"""
     workers: int = 2
     """worker processes"""
     out: str = "runs/selfplay_equilibria"
@@ -108,7 +110,8 @@ def make_agents(algo, env, args, seed):
     for name, ss in zip(env.possible_agents, np.random.SeedSequence(seed).spawn(len(env.possible_agents))):
         o, a = env.observation_space(name), env.action_space(name)
         if algo == "smc_games":
-            out[name] = SMCLearner.for_games(o, a, n_samples=n, seed=ss, **tau)
+            extra = json.loads(args.smc_overrides) if args.smc_overrides else {}
+            out[name] = SMCLearner.for_games(o, a, **dict(dict(n_samples=n, seed=ss, **tau), **extra))
         elif algo == "smc_games_fixed":
             out[name] = SMCLearner.for_games(o, a, n_samples=n, seed=ss, sigma=0.01, **tau)
         elif algo == "smc_docs":

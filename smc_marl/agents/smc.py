@@ -317,9 +317,9 @@ class SMCLearner(TabularAgent):
     sigma : float, default 0.95
         Resampling threshold on ``N_eff / N``, in (0, 1]. Since ``N_eff / N >= 1 / N`` always, any
         ``sigma < 1 / N`` switches resampling off: the samples stay at their prior draws and the
-        policy mixes by its Boltzmann weights. With a constant temperature (``tau_decay=0``) this
-        is the documented way to keep a mixed policy (resampling with Boltzmann re-initialisation
-        sharpens the policy at every step; see ``docs/selfplay.md``).
+        policy mixes by its Boltzmann weights. (Resampling with weights counted per sample
+        sharpens the policy at every step; :meth:`for_games` keeps a mixed policy *with*
+        resampling, by ``weight_measure="cells"``; see ``docs/selfplay.md``.)
     weight_update : {"boltzmann", "literal"}, default "boltzmann"
         ``"literal"``: Eq. 2, ``w_i <- w_i exp(dQ_i / tau) / Z``. ``"boltzmann"``: the weights are
         the Boltzmann distribution of the state's values at the current temperature,
