@@ -28,6 +28,8 @@ import numpy as np
 from gymnasium.utils import seeding
 from pettingzoo import ParallelEnv
 
+from envs._checks import check_options
+
 
 class SingleAgentParallelEnv(ParallelEnv):
     """A PettingZoo ``ParallelEnv`` with one agent, driven by a simulator (see the module docs).
@@ -100,6 +102,7 @@ class SingleAgentParallelEnv(ParallelEnv):
         infos : dict
             ``{agent: info}``, the start info of "Starting State" in the class docs.
         """
+        check_options(options)
         if seed is not None or self.np_random is None:
             self.np_random, self.np_random_seed = seeding.np_random(seed)
         obs, info = self._sim.reset(self.np_random, options)
@@ -183,6 +186,7 @@ class SingleAgentGymEnv(gymnasium.Env):
         observation : ndarray of float64
         info : dict
         """
+        check_options(options)
         super().reset(seed=seed)
         return self._sim.reset(self.np_random, options)
 

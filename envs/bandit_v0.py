@@ -47,6 +47,8 @@ from gymnasium import spaces
 from numba import njit
 from pettingzoo.utils import parallel_to_aec
 
+from envs._checks import check_action
+
 from envs._single_agent import SingleAgentGymEnv, SingleAgentParallelEnv, register_once
 from envs.minigolf_v0 import counter_uniform, key_of_uniform  # the counter-based generator of the noise
 
@@ -400,6 +402,8 @@ def engine_env(**params):
     """The bandit for :func:`smc_marl.engine.run`, with the keywords of :func:`parallel_env`."""
     from smc_marl.engine import EngineEnv
 
+    e = parallel_env(**params)
+    a0 = e.possible_agents[0]
     return EngineEnv(
         reset=bandit_engine_reset,
         step=bandit_step,
@@ -409,6 +413,8 @@ def engine_env(**params):
         state_size=STATE_SIZE,
         obs_dim=1,
         name="bandit_v0",
+        observation_space=e.observation_space(a0),
+        action_space=e.action_space(a0),
     )
 
 
@@ -447,19 +453,7 @@ class _BanditSim:
 
     def check_action(self, action, who):
         """``action`` (scalar or shape ``(1,)``, finite) as a float clipped to ``[low, high]``."""
-        lo, hi = self.params[P_LOW], self.params[P_HIGH]
-        try:
-            a = np.asarray(action, dtype=np.float64)
-        except (TypeError, ValueError) as exc:
-            raise ValueError(
-                f"action for {who} must be a finite number or an array of shape (1,), got {action!r}"
-            ) from exc
-        if a.shape not in ((), (1,)):
-            raise ValueError(f"action for {who} must be a scalar or an array of shape (1,), got shape {a.shape}")
-        x = float(a.reshape(-1)[0])
-        if not math.isfinite(x):
-            raise ValueError(f"action for {who} must be finite (shape (1,), in [{lo:g}, {hi:g}]), got {x}")
-        return min(max(x, lo), hi)
+        return check_action(action, who, self.params[P_LOW], self.params[P_HIGH])
 
     def step(self, a):
         """The one step with the (checked) action ``a``: obs, reward, terminated, truncated, info."""

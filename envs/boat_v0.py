@@ -33,6 +33,8 @@ from gymnasium import spaces
 from numba import njit
 from pettingzoo.utils import parallel_to_aec
 
+from envs._checks import check_action
+
 from envs._single_agent import SingleAgentGymEnv, SingleAgentParallelEnv, register_once
 from smc_marl._validation import check_flag, check_int, check_real
 from smc_marl.discretization import interval_index
@@ -737,18 +739,7 @@ class _BoatSim:
     @staticmethod
     def check_action(action, who):
         """``action`` (scalar or shape ``(1,)``, finite) as a float clipped to ``[-90, 90]``."""
-        try:
-            a = np.asarray(action, dtype=np.float64)
-        except (TypeError, ValueError) as exc:
-            raise ValueError(
-                f"action for {who} must be a finite number or an array of shape (1,), got {action!r}"
-            ) from exc
-        if a.shape not in ((), (1,)):
-            raise ValueError(f"action for {who} must be a scalar or an array of shape (1,), got shape {a.shape}")
-        u = float(a.reshape(-1)[0])
-        if not math.isfinite(u):
-            raise ValueError(f"action for {who} must be finite (shape (1,), in [-90, 90]), got {u}")
-        return min(max(u, -U_MAX), U_MAX)
+        return check_action(action, who, -U_MAX, U_MAX)
 
     def step(self, u):
         """One decision with the (checked) direction ``u``: obs, reward, terminated, truncated, info."""
@@ -977,6 +968,8 @@ def engine_env(start_points=None, **params):
     """The boat for :func:`smc_marl.engine.run`, with the same keyword arguments as :func:`parallel_env`."""
     from smc_marl.engine import EngineEnv
 
+    e = parallel_env(start_points=start_points, **params)
+    a0 = e.possible_agents[0]
     return EngineEnv(
         reset=boat_engine_reset,
         step=boat_decision_step,
@@ -986,4 +979,6 @@ def engine_env(start_points=None, **params):
         state_size=STATE_SIZE,
         obs_dim=2,
         name="boat_v0",
+        observation_space=e.observation_space(a0),
+        action_space=e.action_space(a0),
     )

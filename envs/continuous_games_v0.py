@@ -41,6 +41,8 @@ from gymnasium import spaces
 from gymnasium.utils import seeding
 from numba import njit
 from pettingzoo import ParallelEnv
+
+from envs._checks import check_action, check_options
 from pettingzoo.utils import parallel_to_aec
 
 __all__ = [
@@ -938,6 +940,7 @@ class ContinuousGameEnv(ParallelEnv):
         infos : dict
             ``{agent: {}}``.
         """
+        check_options(options)
         if seed is not None or self.np_random is None:
             self.np_random, self.np_random_seed = seeding.np_random(seed)
         self.agents = self.possible_agents[:]
@@ -948,20 +951,7 @@ class ContinuousGameEnv(ParallelEnv):
 
     def _check_action(self, agent, action):
         i = self._index(agent)
-        try:
-            a = np.asarray(action, dtype=np.float64)
-        except (TypeError, ValueError):
-            raise ValueError(
-                f"action for agent {agent!r} must be a finite number or an array of shape (1,), got {action!r}"
-            ) from None
-        if a.shape not in ((), (1,)):
-            raise ValueError(
-                f"action for agent {agent!r} must be a scalar or an array of shape (1,), got shape {a.shape}"
-            )
-        x = float(a.reshape(-1)[0])
-        if not math.isfinite(x):
-            raise ValueError(f"action for agent {agent!r} must be finite, got {x}")
-        return min(max(x, self.game.low[i]), self.game.high[i])
+        return check_action(action, f"agent {agent!r}", self.game.low[i], self.game.high[i])
 
     def step(self, actions):
         """One round.
@@ -1144,4 +1134,6 @@ def engine_env(game="matcher_mismatcher", max_cycles=25, reward_scale=None, **ga
         n_reset_uniforms=0,
         agent_names=AGENTS,
         name=f"continuous_games_v0 ({g.name})",
+        observation_spaces=tuple(e.observation_space(a) for a in e.possible_agents),
+        action_spaces=tuple(e.action_space(a) for a in e.possible_agents),
     )

@@ -30,6 +30,8 @@ from gymnasium import spaces
 from gymnasium.utils import seeding
 from numba import njit
 from pettingzoo import ParallelEnv
+
+from envs._checks import check_action, check_options
 from pettingzoo.utils import parallel_to_aec
 
 from envs.boat_v0 import (
@@ -616,6 +618,7 @@ class MultiBoatParallelEnv(ParallelEnv):
         infos : dict
             ``{agent: {"start_y": y}}``.
         """
+        check_options(options)
         if seed is not None or self.np_random is None:
             self.np_random, self.np_random_seed = seeding.np_random(seed)
         if options is not None and "start_y" in options:
@@ -646,20 +649,7 @@ class MultiBoatParallelEnv(ParallelEnv):
             u = float(action[0])  # the common case, fast
             if math.isfinite(u):
                 return min(max(u, -U_MAX), U_MAX)
-        try:
-            a = np.asarray(action, dtype=np.float64)
-        except (TypeError, ValueError):
-            raise ValueError(
-                f"action for agent {agent!r} must be a finite number or an array of shape (1,), got {action!r}"
-            ) from None
-        if a.shape not in ((), (1,)):
-            raise ValueError(
-                f"action for agent {agent!r} must be a scalar or an array of shape (1,), got shape {a.shape}"
-            )
-        u = float(a.reshape(-1)[0])
-        if not math.isfinite(u):
-            raise ValueError(f"action for agent {agent!r} must be finite (in [-90, 90]), got {u}")
-        return min(max(u, -U_MAX), U_MAX)
+        return check_action(action, f"agent {agent!r}", -U_MAX, U_MAX)
 
     def step(self, actions):
         """One decision of every live boat.
@@ -860,4 +850,6 @@ def engine_env(n_boats=2, **kwargs):
         n_reset_uniforms=n,
         agent_names=tuple(e.possible_agents),
         name=f"multi_boat_v0 ({n} boats)",
+        observation_spaces=tuple(e.observation_space(a) for a in e.possible_agents),
+        action_spaces=tuple(e.action_space(a) for a in e.possible_agents),
     )

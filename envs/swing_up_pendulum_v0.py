@@ -40,6 +40,8 @@ from gymnasium import spaces
 from numba import njit
 from pettingzoo.utils import parallel_to_aec
 
+from envs._checks import check_action
+
 from envs._single_agent import SingleAgentGymEnv, SingleAgentParallelEnv, register_once
 from smc_marl._validation import check_flag, check_int, check_real
 
@@ -460,6 +462,8 @@ def engine_env(**params):
     """The swing-up pendulum for :func:`smc_marl.engine.run`, with the keywords of :func:`parallel_env`."""
     from smc_marl.engine import EngineEnv
 
+    e = parallel_env(**params)
+    a0 = e.possible_agents[0]
     return EngineEnv(
         reset=pendulum_engine_reset,
         step=pendulum_step,
@@ -469,6 +473,8 @@ def engine_env(**params):
         state_size=STATE_SIZE,
         obs_dim=2,
         name="swing_up_pendulum_v0",
+        observation_space=e.observation_space(a0),
+        action_space=e.action_space(a0),
     )
 
 
@@ -525,19 +531,7 @@ class _PendulumSim:
 
     def check_action(self, action, who):
         """``action`` (scalar or shape ``(1,)``, finite) as a float clipped to ``[-u_max, u_max]``."""
-        umax = self.params[P_MAX_TORQUE]
-        try:
-            a = np.asarray(action, dtype=np.float64)
-        except (TypeError, ValueError) as exc:
-            raise ValueError(
-                f"action for {who} must be a finite number or an array of shape (1,), got {action!r}"
-            ) from exc
-        if a.shape not in ((), (1,)):
-            raise ValueError(f"action for {who} must be a scalar or an array of shape (1,), got shape {a.shape}")
-        x = float(a.reshape(-1)[0])
-        if not math.isfinite(x):
-            raise ValueError(f"action for {who} must be finite (shape (1,), in [{-umax:g}, {umax:g}]), got {x}")
-        return min(max(x, -umax), umax)
+        return check_action(action, who, -self.params[P_MAX_TORQUE], self.params[P_MAX_TORQUE])
 
     def step(self, u):
         if not self.running:

@@ -4,7 +4,8 @@ One file, CleanRL style: the hyperparameters are the ``Args`` dataclass below (e
 every field is a command-line flag), the run prints a table and saves pictures to ``--out``.
 
 For every learner in ``--algos`` and every seed, two copies of the learner (one per player, each
-with its own generator) are trained with :func:`smc_marl.train` on ``--game``; every
+with its own generator) are trained on ``--game`` in the compiled engine
+(:func:`smc_marl.engine.run_multi`, the same run as :func:`smc_marl.train`); every
 ``--eval-every`` episodes each agent's policy is read with :func:`smc_marl.metrics.policy_of`
 (an SMC agent's weighted particles, a value-based agent's greedy action) and the profile's NashConv
 is computed by :func:`smc_marl.metrics.nash_conv`.
@@ -36,7 +37,8 @@ import numpy as np
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
 from envs import continuous_games_v0  # noqa: E402
-from smc_marl import ContinuousQLearning, DiscreteSarsa, SMCLearner, train  # noqa: E402
+from smc_marl import ContinuousQLearning, DiscreteSarsa, SMCLearner  # noqa: E402
+from smc_marl.engine import run_multi  # noqa: E402
 from smc_marl.analysis import bootstrap_mean_ci  # noqa: E402
 from smc_marl.metrics import equilibrium_distance, expected_payoffs, nash_conv, policy_of  # noqa: E402
 
@@ -163,7 +165,11 @@ def run_one(algo, args, seed):
         if (ep + 1) % args.eval_every == 0:
             snapshot(ep + 1)
 
-    train(env, agents, args.episodes, seed=seed, callback=callback)
+    # the compiled engine: the same run as smc_marl.train (tests/test_engine_multi.py), evaluated
+    # every eval_every episodes between compiled chunks
+    engine_env = continuous_games_v0.engine_env(args.game, max_cycles=args.max_cycles)
+    run_multi(agents, engine_env, args.episodes, seed=seed, callback=callback,
+              chunk=max(1, min(args.eval_every, args.episodes)))  # fmt: skip
     pols = [policy_of(agents[n]) for n in names]
     return final_figures(env.game, pols), curve, snaps
 

@@ -10,12 +10,14 @@ runs. A loaded agent continues exactly as the saved one would have, random draws
 from __future__ import annotations
 
 import inspect
+import io
 import json
 import os
-import tempfile
 import zipfile
 
 import numpy as np
+
+from ._io import atomic_write
 
 __all__ = ["save_agent", "load_agent", "CheckpointError"]
 
@@ -70,19 +72,6 @@ def _hyperparameters(agent):
     return out
 
 
-def _atomic_write(path, write):
-    folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(dir=folder, prefix=".tmp-", suffix=os.path.basename(path))
-    try:
-        with os.fdopen(fd, "wb") as f:
-            write(f)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
 def save_agent(agent, path):
     """Write ``agent`` to ``<path>.npz`` and ``<path>.json``; returns the two paths."""
     from . import __version__
@@ -104,8 +93,10 @@ def save_agent(agent, path):
         "pending": None if agent._pending is None else [int(x) for x in agent._pending],
         "n_tables": len(agent._tables),
     }
-    _atomic_write(npz_path, lambda f: np.savez(f, **arrays))
-    _atomic_write(json_path, lambda f: f.write(json.dumps(record, indent=1).encode()))
+    buf = io.BytesIO()
+    np.savez(buf, **arrays)
+    atomic_write(npz_path, buf.getvalue())
+    atomic_write(json_path, json.dumps(record, indent=1).encode())
     return npz_path, json_path
 
 
@@ -119,6 +110,10 @@ def load_agent(cls, path):
         raise CheckpointError(f"no checkpoint record at {json_path}") from None
     except (UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise CheckpointError(f"{json_path} is not a valid checkpoint record: {exc}") from None
+    except RecursionError:
+        raise CheckpointError(f"{json_path} is not a valid checkpoint record: nested too deeply") from None
+    except OSError as exc:  # a directory, no permission, ...
+        raise CheckpointError(f"cannot read the checkpoint record {json_path}: {exc.strerror or exc}") from None
     if not isinstance(record, dict) or record.get("format") != FORMAT:
         raise CheckpointError(f"{json_path} is not a {FORMAT} record")
     if record.get("class") != cls.__name__:
@@ -138,11 +133,13 @@ def load_agent(cls, path):
         agent = cls(obs_space, act_space, seed=0, **record["hyperparameters"])
     except KeyError as exc:
         raise CheckpointError(f"checkpoint lacks {exc}") from None
-    except (TypeError, ValueError) as exc:
+    except (TypeError, ValueError, OverflowError, MemoryError, AttributeError) as exc:
         raise CheckpointError(f"checkpoint does not describe a valid {cls.__name__}: {exc}") from None
     n = len(agent._tables)
     if record.get("n_tables") != n:
         raise CheckpointError(f"checkpoint has {record.get('n_tables')} tables, a {cls.__name__} has {n}")
+    fresh = [t.copy() for t in agent._tables]
+    hp = agent._hp.copy()  # what the record's hyperparameters give
     for name, target in [(f"table_{k}", t) for k, t in enumerate(agent._tables)] + [("counters", agent.counters), ("hp", agent._hp)]:
         if name not in arrays:
             raise CheckpointError(f"{npz_path} lacks the array {name!r}")
@@ -154,11 +151,22 @@ def load_agent(cls, path):
         if a.dtype.kind == "f" and not np.all(np.isfinite(a)):
             raise CheckpointError(f"{npz_path}: {name!r} holds NaN or infinite values")
         target[...] = a
-    if not np.array_equal(arrays["hp"], agent._hp):
+    if not np.array_equal(arrays["hp"], hp):
         raise CheckpointError(f"{npz_path}: hyperparameter array disagrees with the record")
+    # tables derived from the hyperparameters (action grids, tile indices that compiled code
+    # follows) must be exactly what the hyperparameters give; the learned ones must be in range
+    for k in agent._constant_tables:
+        if not np.array_equal(agent._tables[k], fresh[k]):
+            raise CheckpointError(f"{npz_path}: 'table_{k}' is fixed by the hyperparameters and does not match them")
+    problems = agent._table_problems()
+    if problems:
+        raise CheckpointError(f"{npz_path}: " + "; ".join(problems))
+    seed = record.get("seed")
+    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int)):
+        raise CheckpointError(f"checkpoint's seed must be an integer or null, got {seed!r}")
     try:
         agent.rng.bit_generator.state = record["rng"]
-    except (TypeError, ValueError, KeyError) as exc:
+    except (TypeError, ValueError, KeyError, OverflowError) as exc:
         raise CheckpointError(f"checkpoint's generator state is invalid: {exc}") from None
     agent.seed = record.get("seed")
     if agent.counters[0] < 0:

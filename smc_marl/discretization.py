@@ -10,19 +10,30 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["interval_index", "grid_index", "StateDiscretizer"]
+__all__ = ["interval_index", "grid_index", "StateDiscretizer", "MAX_STATES"]
+
+MAX_STATES = 10**8
+MAX_INTERVALS = 10**6
+"""The most cells a :class:`StateDiscretizer` makes (tables of 10^8 states x 10 actions take 8 GB)."""
 
 
 @njit(cache=True, inline="always")
 def interval_index(value, low, high, n):
     """Index ``min(max(floor((value - low) / (high - low) * n), 0), n - 1)`` of ``value`` among ``n``
-    equal intervals of ``[low, high]`` (values outside fall in the first or last interval)."""
-    i = int(np.floor((value - low) / (high - low) * n))
-    if i < 0:
-        i = 0
-    elif i > n - 1:
-        i = n - 1
-    return i
+    equal intervals of ``[low, high]`` (values outside fall in the first or last interval).
+
+    The position is clipped to ``[0, n)`` *before* it is converted to an integer, so that any
+    float (``inf``, ``1e300``) lands in the first or last interval; a float-to-int conversion of a
+    value beyond the int64 range is undefined. NaN falls in the first interval (callers refuse NaN
+    before they get here).
+    """
+    x = (value - low) / (high - low) * n
+    if not x >= 0.0:  # negative, -inf or NaN
+        return 0
+    if x >= n:
+        return n - 1
+    i = int(np.floor(x))
+    return i if i < n else n - 1
 
 
 @njit(cache=True)
@@ -97,11 +108,25 @@ class StateDiscretizer:
             )
         if np.any(high <= low):
             raise ValueError(f"observation_space needs high > low in every variable, got {low} and {high}")
-        n = np.broadcast_to(np.asarray(n_intervals), low.shape).astype(np.int64)
-        if np.any(n < 1) or np.any(np.asarray(n_intervals) != np.round(n_intervals)):
-            raise ValueError(f"n_intervals must be integers >= 1, got {n_intervals!r}")
+        items = list(np.asarray(n_intervals, dtype=object).reshape(-1)) if np.ndim(n_intervals) else [n_intervals]
+        allowed = f"an integer in [1, {MAX_INTERVALS}] or one per observation variable ({low.size})"
+        for v in items:
+            if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, np.integer)) or not 1 <= v <= MAX_INTERVALS:
+                raise ValueError(f"n_intervals must be {allowed}, got {n_intervals!r}")
+        if len(items) not in (1, low.size):
+            raise ValueError(f"n_intervals must be {allowed}, got {len(items)} values: {n_intervals!r}")
+        n = np.broadcast_to(np.array([int(v) for v in items], dtype=np.int64), low.shape)
+        n_states = 1
+        for k in n.tolist():  # exact (Python integers): the product of many intervals overflows int64
+            n_states *= int(k)
+        if n_states > MAX_STATES:
+            raise ValueError(
+                f"{low.size} observation variables cut into {n_intervals!r} intervals make {n_states:.4g} states, "
+                f"more than the {MAX_STATES:g} a tabular agent can hold (one float per state and action takes "
+                f"{n_states * 8 / 2**30:.3g} GiB per action); use fewer intervals or variables"
+            )
         self.low, self.high, self.n_intervals = low, high, np.ascontiguousarray(n)
-        self.n_states = int(np.prod(n))
+        self.n_states = n_states
         self._shape = low.shape
 
     def __call__(self, obs) -> int:
@@ -117,7 +142,10 @@ class StateDiscretizer:
             if not 0 <= i < self.n_states:
                 raise ValueError(f"observation {obs!r} outside Discrete({self.n_states}, start={self._start})")
             return i
-        o = np.asarray(obs, dtype=np.float64).ravel()
+        try:
+            o = np.asarray(obs, dtype=np.float64).ravel()
+        except (TypeError, ValueError):
+            raise ValueError(f"observation must be numbers of shape {self._shape}, got {obs!r}") from None
         if o.shape != self._shape:
             raise ValueError(f"observation has shape {np.shape(obs)}, expected {self._shape}")
         if np.isnan(o).any():

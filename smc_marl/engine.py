@@ -51,6 +51,8 @@ class EngineEnv:
         Observation size.
     name : str
         For messages.
+    observation_space, action_space : gymnasium.spaces.Box, optional
+        The PettingZoo env's spaces: :func:`run` refuses an agent built for other spaces.
     """
 
     reset: Callable
@@ -61,6 +63,8 @@ class EngineEnv:
     state_size: int
     obs_dim: int
     name: str = "env"
+    observation_space: object = None
+    action_space: object = None
 
 
 @dataclass(frozen=True)
@@ -98,6 +102,9 @@ class MultiEngineEnv:
         ``possible_agents``, in order.
     name : str
         For messages.
+    observation_spaces, action_spaces : tuple of gymnasium.spaces.Box, optional
+        Each agent's spaces in the PettingZoo env: :func:`run_multi` refuses agents built for other
+        spaces.
     """
 
     reset: Callable
@@ -111,6 +118,8 @@ class MultiEngineEnv:
     n_reset_uniforms: int
     agent_names: tuple
     name: str = "env"
+    observation_spaces: tuple = None
+    action_spaces: tuple = None
 
 
 # --------------------------------------------------------------------------------------------------
@@ -264,6 +273,37 @@ def _loop_for(functions, args, fast=True):
     return loop
 
 
+def _check_spaces(agent, label, obs_space, act_space, env_name):
+    """Refuse an agent whose spaces are not the env's (the engine would run it on another problem)."""
+    disc = agent.discretizer
+    if obs_space is not None:
+        lo = np.asarray(obs_space.low, dtype=np.float64).ravel()
+        hi = np.asarray(obs_space.high, dtype=np.float64).ravel()
+        if lo.shape != disc.low.shape or not (np.array_equal(lo, disc.low) and np.array_equal(hi, disc.high)):
+            raise ValueError(
+                f"{label} was built for observations in [{disc.low}, {disc.high}] but {env_name} observes [{lo}, {hi}]"
+            )
+    if act_space is not None:
+        lo, hi = float(np.ravel(act_space.low)[0]), float(np.ravel(act_space.high)[0])
+        if (lo, hi) != (agent.low, agent.high):
+            raise ValueError(
+                f"{label} was built for actions in [{agent.low}, {agent.high}] but {env_name} takes [{lo}, {hi}]"
+            )
+
+
+#: The most episodes of one call (the returns alone would take 8 GB per agent).
+MAX_EPISODES = 10**9
+
+
+def _check_episodes(episodes):
+    if (
+        isinstance(episodes, bool)
+        or not isinstance(episodes, (int, np.integer))
+        or not 0 <= episodes <= MAX_EPISODES
+    ):
+        raise ValueError(f"episodes must be an integer in [0, {MAX_EPISODES}], got {episodes!r}")
+
+
 def make_env_rng(seed):
     """The env's generator for ``seed``, made exactly as ``env.reset(seed=seed)`` makes it."""
     rng, _ = seeding.np_random(seed)
@@ -308,13 +348,15 @@ def run(
     """
     from tqdm.auto import tqdm
 
-    if isinstance(episodes, bool) or not isinstance(episodes, (int, np.integer)) or episodes < 0:
-        raise ValueError(f"episodes must be an integer >= 0, got {episodes!r}")
+    _check_episodes(episodes)
+    if not isinstance(env, EngineEnv):
+        raise ValueError(f"env must be an EngineEnv (an env module's engine_env(...)), got {env!r}")
     disc = agent.discretizer
     if disc.discrete:
         raise ValueError("the engine needs a Box observation space (the agent's is Discrete)")
     if disc.low.shape[0] != env.obs_dim:
         raise ValueError(f"agent observes {disc.low.shape[0]} variables but {env.name} has {env.obs_dim}")
+    _check_spaces(agent, "agent", env.observation_space, env.action_space, env.name)
     if env_rng is None:
         env_rng = make_env_rng(seed)
     returns = np.zeros(episodes)
@@ -508,8 +550,7 @@ def run_multi(
 
     from .training import History
 
-    if isinstance(episodes, bool) or not isinstance(episodes, (int, np.integer)) or episodes < 0:
-        raise ValueError(f"episodes must be an integer >= 0, got {episodes!r}")
+    _check_episodes(episodes)
     if not isinstance(env, MultiEngineEnv):
         raise ValueError(f"env must be a MultiEngineEnv (an env module's engine_env(...)), got {type(env).__name__}")
     names = list(env.agent_names)
@@ -537,6 +578,11 @@ def run_multi(
             raise ValueError(f"the engine needs Box observation spaces ({name!r}'s is Discrete)")
         if disc.low.shape[0] != env.obs_dim:
             raise ValueError(f"{name!r} observes {disc.low.shape[0]} variables but {env.name} gives {env.obs_dim}")
+        k = names.index(name)
+        _check_spaces(
+            a, repr(name), env.observation_spaces[k] if env.observation_spaces else None,
+            env.action_spaces[k] if env.action_spaces else None, env.name,
+        )  # fmt: skip
     if chunk is None:
         chunk = 1 if callback is not None else (1000 if progress else max(episodes, 1))
     elif isinstance(chunk, bool) or not isinstance(chunk, (int, np.integer)) or chunk < 1:

@@ -21,8 +21,11 @@ The store (:class:`ResultsStore`) is one folder per experiment: every finished r
 ``<key>-seed<seed>.npz`` (returns, lengths) and then ``<key>-seed<seed>.json`` (configuration, seed,
 library version, wall time), each through a temporary file and ``os.replace``. A run counts as done
 when both files exist and the record reads back; running the experiment again skips what is done,
-so an interrupted sweep loses at most the runs in flight. Leftover temporary files of a killed
-writer are removed when the store is opened.
+so an interrupted sweep loses at most the runs in flight. A run counts as done only when its arrays
+read back whole (a truncated or garbage file is recomputed); a non-zero ``base_seed`` is part of a
+run's file name; a label names one configuration per folder. Temporary files older than an hour (a
+killed writer's) are removed when an experiment runs, never when a store is only read. On Linux the
+pool's workers end with the sweep's main process.
 """
 
 from __future__ import annotations
@@ -30,12 +33,14 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import tempfile
 import time
+import zipfile
 from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
+
+from ._io import TMP_PREFIX, atomic_write
 
 __all__ = ["Config", "ResultsStore", "run_config", "run_experiment", "seeds_for", "ENGINE_ENVS", "AGENTS"]
 
@@ -156,19 +161,31 @@ def run_config(config_json, seed, base_seed=0):
     return {"returns": returns, "lengths": lengths, "seconds": time.perf_counter() - t0}
 
 
-def _atomic_write_bytes(path, data: bytes):
-    folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(dir=folder, prefix=".tmp-")
+#: A temporary file older than this (seconds) is a killed writer's leftover; younger ones may belong
+#: to a sweep writing now and are never touched.
+STALE_TMP_SECONDS = 3600.0
+
+
+def _die_with_parent():  # pragma: no cover (runs in the pool's workers)
+    """Pool initializer: on Linux a worker gets SIGTERM when the sweep's main process dies."""
+    import ctypes
+    import signal
+    import sys
+
+    if sys.platform.startswith("linux"):
+        try:
+            ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, int(signal.SIGTERM))  # PR_SET_PDEATHSIG
+        except OSError:
+            pass
+
+
+def _run_file_ok(stem, episodes):
+    """Whether ``<stem>.npz`` reads back with returns and lengths of ``episodes`` entries each."""
     try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+        with np.load(stem + ".npz", allow_pickle=False) as z:
+            return z["returns"].shape == (episodes,) and z["lengths"].shape == (episodes,)
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile):
+        return False
 
 
 class ResultsStore:
@@ -177,32 +194,57 @@ class ResultsStore:
     def __init__(self, folder):
         self.folder = os.fspath(folder)
         os.makedirs(self.folder, exist_ok=True)
-        for name in os.listdir(self.folder):  # partial files of a killed writer
-            if name.startswith(".tmp-"):
-                os.unlink(os.path.join(self.folder, name))
 
-    def _stem(self, config, seed):
-        return os.path.join(self.folder, f"{config.key}-seed{int(seed)}")
+    def remove_stale_temporaries(self, older_than=STALE_TMP_SECONDS):
+        """Delete the ``.tmp-*`` files older than ``older_than`` seconds (a killed writer's); returns their count.
 
-    def has(self, config, seed) -> bool:
-        stem = self._stem(config, seed)
+        Opening a store deletes nothing: a reader (``smc-marl plot``) must never remove the file a
+        running sweep is about to rename into place. :func:`run_experiment` calls this.
+        """
+        now = time.time()
+        n = 0
+        for name in os.listdir(self.folder):
+            path = os.path.join(self.folder, name)
+            if name.startswith(TMP_PREFIX):
+                try:
+                    if now - os.path.getmtime(path) > older_than:
+                        os.unlink(path)
+                        n += 1
+                except FileNotFoundError:  # renamed or removed meanwhile
+                    pass
+        return n
+
+    def _stem(self, config, seed, base_seed=0):
+        base = "" if int(base_seed) == 0 else f"-base{int(base_seed)}"
+        return os.path.join(self.folder, f"{config.key}{base}-seed{int(seed)}")
+
+    def has(self, config, seed, base_seed=0) -> bool:
+        """Whether the run is finished: both files exist, the record matches, the arrays read back whole."""
+        stem = self._stem(config, seed, base_seed)
         if not (os.path.exists(stem + ".npz") and os.path.exists(stem + ".json")):
             return False
         try:
             with open(stem + ".json") as f:
                 rec = json.load(f)
-            return rec.get("config") == json.loads(config.to_json()) and rec.get("seed") == int(seed)
         except (OSError, ValueError):
             return False
+        if not (
+            isinstance(rec, dict)
+            and rec.get("config") == json.loads(config.to_json())
+            and rec.get("seed") == int(seed)
+            and rec.get("base_seed", 0) == int(base_seed)
+        ):
+            return False
+        return _run_file_ok(stem, config.episodes)
 
     def write(self, config, seed, result, base_seed=0):
         from . import __version__
         import io
 
-        stem = self._stem(config, seed)
+        stem = self._stem(config, seed, base_seed)
         buf = io.BytesIO()
         np.savez(buf, returns=result["returns"], lengths=result["lengths"])
-        _atomic_write_bytes(stem + ".npz", buf.getvalue())
+        atomic_write(stem + ".npz", buf.getvalue())
         record = {
             "config": json.loads(config.to_json()),
             "seed": int(seed),
@@ -210,13 +252,13 @@ class ResultsStore:
             "version": __version__,
             "wall_time_seconds": round(float(result["seconds"]), 3),
         }
-        _atomic_write_bytes(stem + ".json", json.dumps(record, indent=1, sort_keys=True).encode())
+        atomic_write(stem + ".json", json.dumps(record, indent=1, sort_keys=True).encode())
 
     def records(self):
         """Every finished run: a list of ``(record dict, returns array)``, sorted by label and seed."""
         out = []
         for name in sorted(os.listdir(self.folder)):
-            if not name.endswith(".json") or name.startswith(".tmp-"):
+            if not name.endswith(".json") or name.startswith(TMP_PREFIX):
                 continue
             stem = os.path.join(self.folder, name[:-5])
             try:
@@ -224,8 +266,11 @@ class ResultsStore:
                     rec = json.load(f)
                 with np.load(stem + ".npz", allow_pickle=False) as z:
                     returns = z["returns"]
-            except (OSError, ValueError, KeyError) as exc:
-                raise ValueError(f"corrupt run in the store: {stem}: {exc}") from None
+            except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile):
+                raise ValueError(
+                    f"corrupt run in the store: {stem}.npz or .json is truncated or not a run file; "
+                    f"run the experiment again to recompute it"
+                ) from None
             out.append((rec, returns))
         out.sort(key=lambda t: (t[0]["config"]["label"], t[0]["seed"]))
         return out
@@ -236,6 +281,29 @@ class ResultsStore:
         for rec, r in self.records():
             groups.setdefault(rec["config"]["label"], []).append(r)
         return {k: np.stack(v) for k, v in groups.items()}
+
+
+def _check_labels(store, configs):
+    """A label names one configuration per folder (else the folder's curves could not be stacked)."""
+    mine = {}
+    for c in configs:
+        other = mine.setdefault(c.label, c)
+        if other.to_json() != c.to_json():
+            raise ValueError(f"label {c.label!r} is given to two different configurations; labels must be unique")
+    for name in os.listdir(store.folder):
+        if not name.endswith(".json") or name.startswith(TMP_PREFIX):
+            continue
+        try:
+            with open(os.path.join(store.folder, name)) as f:
+                rec = json.load(f)
+            label, cfg = rec["config"]["label"], rec["config"]
+        except (OSError, ValueError, KeyError, TypeError):
+            continue  # a broken record is recomputed, not compared
+        if label in mine and cfg != json.loads(mine[label].to_json()):
+            raise ValueError(
+                f"label {label!r} is already used in {store.folder} by another configuration ({name}); "
+                f"choose another label or another folder"
+            )
 
 
 def run_experiment(configs, seeds, folder, executor=None, base_seed=0, progress=True):
@@ -255,7 +323,9 @@ def run_experiment(configs, seeds, folder, executor=None, base_seed=0, progress=
 
     seeds = list(range(seeds)) if isinstance(seeds, (int, np.integer)) else [int(s) for s in seeds]
     store = ResultsStore(folder)
-    todo = [(c, s) for c in configs for s in seeds if not store.has(c, s)]
+    store.remove_stale_temporaries()
+    _check_labels(store, configs)
+    todo = [(c, s) for c in configs for s in seeds if not store.has(c, s, base_seed)]
     bar = tqdm(total=len(todo), desc="runs", disable=not progress)
     if executor == "serial":
         for c, s in todo:
@@ -264,7 +334,7 @@ def run_experiment(configs, seeds, folder, executor=None, base_seed=0, progress=
     else:
         own = executor is None
         if own:
-            executor = ProcessPoolExecutor(max_workers=os.cpu_count() or 1)
+            executor = ProcessPoolExecutor(max_workers=os.cpu_count() or 1, initializer=_die_with_parent)
         elif not isinstance(executor, Executor) and not hasattr(executor, "submit"):
             raise ValueError(f"executor must be None, 'serial' or a concurrent.futures.Executor, got {executor!r}")
         try:

@@ -110,9 +110,16 @@ def test_two_boats_interaction_lowers_the_joint_return(algo):
 equilibria = _load("selfplay_equilibria")
 
 
+_EQ_RUNS = {}
+
+
 def _eq_runs(game, algo, episodes=2000):
-    args = equilibria.Args(episodes=episodes)
-    return [equilibria.run_one((game, algo, seed, args)) for seed in SEEDS]
+    """The runs of examples/selfplay_equilibria.py for 10 seeds (computed once per module)."""
+    key = (game, algo, episodes)
+    if key not in _EQ_RUNS:
+        args = equilibria.Args(episodes=episodes)
+        _EQ_RUNS[key] = [equilibria.run_one((game, algo, seed, args)) for seed in SEEDS]
+    return _EQ_RUNS[key]
 
 
 def test_games_preset_all_pay_auction_ends_within_a_quarter_of_pure_play():

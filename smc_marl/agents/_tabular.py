@@ -19,6 +19,8 @@ The order of one SARSA step (Eq. 1) is the order of Algorithm 1:
 
 from __future__ import annotations
 
+import numbers
+
 import numpy as np
 
 from .._validation import action_bounds, check_real
@@ -39,6 +41,8 @@ class TabularAgent:
     n_select_uniforms = 1
     #: uniform numbers drawn for each learning update
     n_update_uniforms = 0
+    #: indices of ``_tables`` fixed by the hyperparameters (a loaded checkpoint must match them)
+    _constant_tables = ()
 
     def __init__(self, observation_space, action_space, *, n_intervals, alpha0, alpha_decay, gamma, seed):
         self.observation_space = observation_space
@@ -50,6 +54,12 @@ class TabularAgent:
         self.alpha0 = check_real("alpha0", alpha0, 0.0, 1.0, low_open=True)
         self.alpha_decay = check_real("alpha_decay", alpha_decay, 0.0)
         self.gamma = check_real("gamma", gamma, 0.0, 1.0)
+        if not (
+            seed is None
+            or isinstance(seed, np.random.SeedSequence)
+            or (isinstance(seed, (int, np.integer)) and not isinstance(seed, (bool, np.bool_)) and seed >= 0)
+        ):
+            raise ValueError(f"seed must be None, an integer >= 0 or a numpy.random.SeedSequence, got {seed!r}")
         self.seed = seed
         self.rng = np.random.default_rng(seed)
         #: ``counters[0]``: trials (episodes) completed, the ``N`` of Table 2's schedules
@@ -125,9 +135,22 @@ class TabularAgent:
         """
         if self._current is None:
             raise RuntimeError(f"{type(self).__name__}.learn() called before act()")
-        r = float(reward)
-        if not np.isfinite(r):
-            raise ValueError(f"reward must be finite, got {reward!r}")
+        if isinstance(reward, (bool, np.bool_)) or not isinstance(reward, (numbers.Real, np.ndarray)):
+            raise ValueError(f"reward must be a real number in [-{REWARD_LIMIT:g}, {REWARD_LIMIT:g}], got {reward!r}")
+        try:
+            r = float(reward)
+        except (TypeError, ValueError):
+            raise ValueError(
+                f"reward must be a real number in [-{REWARD_LIMIT:g}, {REWARD_LIMIT:g}], got {reward!r}"
+            ) from None
+        if not abs(r) <= REWARD_LIMIT:
+            raise ValueError(f"reward must be a finite number in [-{REWARD_LIMIT:g}, {REWARD_LIMIT:g}], got {reward!r}")
+        flags = {}
+        for name, flag in (("terminated", terminated), ("truncated", truncated)):
+            if not isinstance(flag, (bool, np.bool_)) and not (isinstance(flag, numbers.Integral) and flag in (0, 1)):
+                raise ValueError(f"{name} must be a bool, got {flag!r}")
+            flags[name] = bool(flag)
+        terminated, truncated = flags["terminated"], flags["truncated"]
         s, i = self._current
         n = self.counters[0]
         if terminated:
@@ -148,6 +171,11 @@ class TabularAgent:
         """Forget the pending action (use when an episode is abandoned without a final ``learn``)."""
         self._current = None
         self._pending = None
+
+    def _table_problems(self):
+        """What is out of range in the learned tables (a list of messages; empty when all is well)."""
+        visits = self.visits
+        return [] if np.all(visits >= 0) else ["visit counts must be >= 0"]
 
     # ------------------------------------------------------------------ checkpoints
     def save(self, path):
@@ -185,9 +213,39 @@ _EMPTY = np.empty(0)
 STEP_SIZES = ("trial", "visit")
 
 
+#: The largest ``|reward|`` that :meth:`TabularAgent.learn` accepts: with ``|r| <= 1e100`` every
+#: value, TD error and Boltzmann exponent stays far inside the float64 range (a reward of 1e308
+#: overflowed the tables to inf and NaN). The compiled engine takes its env's rewards as they are
+#: (the library's envs pay at most a few hundred).
+REWARD_LIMIT = 1e100
+
+#: The range of ``tau0`` and the largest ``tau_decay``: then ``1 / tau(N)`` stays finite for any
+#: trial count an int64 holds (``tau(N) >= 1e-100 / (1 + 1e100 * 2**63) > 1e-220``), so no
+#: Boltzmann exponent becomes ``0 * inf = NaN`` (``tau0 = 5e-324`` and ``tau_decay = 1e308``
+#: gave NaN weights).
+TAU_RANGE = (1e-100, 1e100)
+
+
+#: The most choices (samples, actions, candidates) per state, and the most table entries of one
+#: table (states x choices): beyond them the tables would not fit in memory (10^9 floats are 8 GB).
+MAX_CHOICES = 10**6
+MAX_TABLE_ENTRIES = 10**9
+
+
+def check_table_size(agent, name, n_choices):
+    """``n_choices`` per state, or ``ValueError`` naming ``name`` when one table would be too large."""
+    entries = agent.n_states * int(n_choices)
+    if entries > MAX_TABLE_ENTRIES:
+        raise ValueError(
+            f"{name}={n_choices} with {agent.n_states} states makes tables of {entries:.3g} entries "
+            f"({entries * 8 / 2**30:.3g} GiB each), more than {MAX_TABLE_ENTRIES:g}; use fewer {name} or states"
+        )
+    return int(n_choices)
+
+
 def schedule_checks(tau0, tau_decay):
-    """Validate a Boltzmann temperature schedule ``tau0 / (1 + tau_decay N)``."""
+    """Validate a Boltzmann temperature schedule ``tau0 / (1 + tau_decay N)`` (see :data:`TAU_RANGE`)."""
     return (
-        check_real("tau0", tau0, 0.0, low_open=True),
-        check_real("tau_decay", tau_decay, 0.0),
+        check_real("tau0", tau0, TAU_RANGE[0], TAU_RANGE[1]),
+        check_real("tau_decay", tau_decay, 0.0, TAU_RANGE[1]),
     )

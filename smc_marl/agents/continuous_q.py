@@ -8,7 +8,7 @@ from numba import njit
 from .._validation import check_choice, check_int, check_real
 from ..kernels import sarsa_target, td_update
 from ..schedules import decayed
-from ._tabular import STEP_SIZES, TabularAgent
+from ._tabular import MAX_CHOICES, STEP_SIZES, TabularAgent, check_table_size
 from .discrete_sarsa import evenly_spaced_actions
 
 __all__ = ["ContinuousQLearning", "neighbour_contributions", "interpolated_action"]
@@ -240,6 +240,8 @@ class ContinuousQLearning(TabularAgent):
     _greedy_fn = staticmethod(_cq_greedy)
     _action_fn = staticmethod(_cq_action)
 
+    _constant_tables = (1,)
+
     def __init__(
         self,
         observation_space,
@@ -264,7 +266,7 @@ class ContinuousQLearning(TabularAgent):
             gamma=gamma,
             seed=seed,
         )
-        self.n_actions = check_int("n_actions", n_actions, 2)
+        self.n_actions = check_table_size(self, "n_actions", check_int("n_actions", n_actions, 2, MAX_CHOICES))
         self.step_size = check_choice("step_size", step_size, STEP_SIZES)
         self.epsilon0 = check_real("epsilon0", epsilon0, 0.0, 1.0)
         self.epsilon_decay = check_real("epsilon_decay", epsilon_decay, 0.0)

@@ -8,7 +8,7 @@ from numba import njit
 from .._validation import check_choice, check_int
 from ..kernels import boltzmann_exponentials, cumulative_weights, sarsa_target, select_by_weight, td_update
 from ..schedules import decayed
-from ._tabular import STEP_SIZES, TabularAgent, schedule_checks
+from ._tabular import MAX_CHOICES, STEP_SIZES, TabularAgent, check_table_size, schedule_checks
 
 __all__ = ["DiscreteSarsa", "evenly_spaced_actions", "boltzmann_select"]
 
@@ -108,6 +108,8 @@ class DiscreteSarsa(TabularAgent):
     _greedy_fn = staticmethod(_sarsa_greedy)
     _action_fn = staticmethod(_sarsa_action)
 
+    _constant_tables = (1,)
+
     def __init__(
         self,
         observation_space,
@@ -132,7 +134,7 @@ class DiscreteSarsa(TabularAgent):
             gamma=gamma,
             seed=seed,
         )
-        self.n_actions = check_int("n_actions", n_actions, 2)
+        self.n_actions = check_table_size(self, "n_actions", check_int("n_actions", n_actions, 2, MAX_CHOICES))
         self.step_size = check_choice("step_size", step_size, STEP_SIZES)
         self.tau0, self.tau_decay = schedule_checks(tau0, tau_decay)
         self.action_values = evenly_spaced_actions(self.low, self.high, self.n_actions)

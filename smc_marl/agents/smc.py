@@ -28,7 +28,7 @@ from ..kernels import (
     cell_bounds,
 )
 from ..schedules import decayed
-from ._tabular import STEP_SIZES, TabularAgent, schedule_checks
+from ._tabular import MAX_CHOICES, STEP_SIZES, TabularAgent, check_table_size, schedule_checks
 
 __all__ = ["SMCLearner", "smc_resample_state", "PAPER", "DEFAULTS", "GAMES"]
 
@@ -513,7 +513,7 @@ class SMCLearner(TabularAgent):
             gamma=gamma,
             seed=seed,
         )
-        self.n_samples = check_int("n_samples", n_samples, 2)
+        self.n_samples = check_table_size(self, "n_samples", check_int("n_samples", n_samples, 2, MAX_CHOICES))
         self.tau0, self.tau_decay = schedule_checks(tau0, tau_decay)
         self.sigma = check_real("sigma", sigma, 0.0, 1.0, low_open=True)
         self.weight_update = check_choice("weight_update", weight_update, WEIGHT_UPDATES)
@@ -636,6 +636,22 @@ class SMCLearner(TabularAgent):
         if b == 0.0 or spread == 0.0:
             return float("inf")
         return 0.0 if b >= _GREEDY_B else spread / b
+
+    def _table_problems(self):
+        a, w, cum = self.actions, self.weights, self._tables[2]
+        out = []
+        if np.any(a < self.low) or np.any(a > self.high):
+            out.append(f"sample actions must lie in [{self.low}, {self.high}]")
+        if np.any(np.diff(a, axis=1) < 0):
+            out.append("each state's sample actions must be sorted")
+        if np.any(w < 0) or np.any(np.abs(w.sum(axis=1) - 1.0) > 1e-9):
+            out.append("each state's weights must be >= 0 and sum to 1")
+        elif np.any(np.abs(cum - np.cumsum(w, axis=1)) > 1e-9):
+            out.append("the cumulative weights disagree with the weights")
+        for k, name in ((6, "visit counts"), (7, "fresh counts"), (8, "tempering exponents"), (9, "state visits")):
+            if np.any(self._tables[k] < 0):
+                out.append(f"{name} must be >= 0")
+        return out
 
     def policy(self, obs):
         """The particle policy in the cell of ``obs``: ``(actions, weights)``, copies of shape ``(N,)``."""

@@ -10,7 +10,7 @@ from numba import njit
 from .._validation import check_choice, check_int, check_real
 from ..kernels import sarsa_target, td_update
 from ..schedules import decayed
-from ._tabular import STEP_SIZES, TabularAgent, schedule_checks
+from ._tabular import MAX_CHOICES, STEP_SIZES, TabularAgent, check_table_size, schedule_checks
 from .discrete_sarsa import boltzmann_select, evenly_spaced_actions
 
 __all__ = ["TileCodingSarsa", "tile_indices"]
@@ -209,6 +209,8 @@ class TileCodingSarsa(TabularAgent):
     _greedy_fn = staticmethod(_tc_greedy)
     _action_fn = staticmethod(_tc_action)
 
+    _constant_tables = (1, 2)
+
     def __init__(
         self,
         observation_space,
@@ -239,6 +241,12 @@ class TileCodingSarsa(TabularAgent):
         self.step_size = check_choice("step_size", step_size, STEP_SIZES)
         self.tau0, self.tau_decay = schedule_checks(tau0, tau_decay)
         self.n_cells = _cell_count(self.low, self.high, self.resolution)
+        self.n_tilings = check_int("n_tilings", self.n_tilings, 1, MAX_CHOICES)
+        if self.n_cells > MAX_CHOICES:
+            raise ValueError(
+                f"resolution={resolution!r} cuts the action range into {self.n_cells} cells, more than {MAX_CHOICES}"
+            )
+        check_table_size(self, "candidates (range / resolution)", self.n_cells * self.n_tilings)
         self.tile_width = self.n_tilings * self.resolution
         m, n = self.n_tilings, self.n_cells
         self.n_tiles = (n - 1 + m - 1) // m + 1  # tiles of the most shifted tiling
@@ -298,6 +306,10 @@ class TileCodingSarsa(TabularAgent):
 def _cell_count(low, high, resolution):
     """``(high - low) / resolution`` as an int ``>= 2``, or ``ValueError`` naming ``resolution``."""
     ratio = (high - low) / resolution
+    if not ratio <= MAX_CHOICES:  # also inf: resolution = 5e-324
+        raise ValueError(
+            f"resolution={resolution!r} cuts the action range [{low}, {high}] into {ratio:g} cells, more than {MAX_CHOICES}"
+        )
     n = round(ratio)
     if n < 2 or not math.isclose(ratio, n, rel_tol=1e-9, abs_tol=1e-9):
         raise ValueError(
