@@ -185,10 +185,17 @@ def _list(args):
     print("agents:                " + ", ".join(AGENTS))
 
 
+def _check_out(path):
+    """``--out`` must be a folder or not exist yet (it is created)."""
+    if path and os.path.exists(path) and not os.path.isdir(path):
+        raise ValueError(f"--out {path} exists and is not a folder")
+
+
 def main(argv=None):
     """Entry point of the ``smc-marl`` console script."""
     args = _parser().parse_args(argv)
     try:
+        _check_out(getattr(args, "out", None))
         if args.command == "reproduce":
             _reproduce_boat(args)
         elif args.command == "train":
@@ -199,6 +206,10 @@ def main(argv=None):
             _list(args)
     except (ValueError, TypeError) as exc:
         sys.stderr.write(f"smc-marl: error: {exc}\n")
+        return 2
+    except OSError as exc:  # an unwritable --out, an unreachable Dask scheduler (TimeoutError), ...
+        where = f" ({exc.filename})" if getattr(exc, "filename", None) else ""
+        sys.stderr.write(f"smc-marl: error: {exc.strerror or exc}{where}\n")
         return 2
     return 0
 

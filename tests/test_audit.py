@@ -283,3 +283,27 @@ def test_engine_run_arguments_are_checked():
         run(a, None, 2)
     with pytest.raises(ValueError, match="episodes must be an integer in \\[0, 1000000000\\]"):
         run(a, boat_v0.engine_env(), 10**12)
+
+
+def test_two_sweeps_into_one_folder_end_with_every_run_once_as_a_serial_sweep(tmp_path):
+    import subprocess
+    import sys
+
+    from smc_marl.experiments import Config, ResultsStore, run_experiment
+
+    code = (
+        "import sys; from smc_marl.experiments import Config, run_experiment; "
+        "run_experiment([Config('DiscreteSarsa', {'n_actions': 5}, episodes=300), "
+        "Config('DiscreteSarsa', {'n_actions': 7}, episodes=300)], 6, sys.argv[1], executor='serial', progress=False)"
+    )
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    env = dict(os.environ, PYTHONPATH=root)
+    procs = [subprocess.Popen([sys.executable, "-c", code, str(tmp_path / "both")], env=env) for _ in range(2)]
+    assert all(p.wait(timeout=600) == 0 for p in procs)
+    configs = [Config("DiscreteSarsa", {"n_actions": 5}, episodes=300), Config("DiscreteSarsa", {"n_actions": 7}, episodes=300)]
+    run_experiment(configs, 6, tmp_path / "serial", executor="serial", progress=False)
+    both, serial = ResultsStore(tmp_path / "both"), ResultsStore(tmp_path / "serial")
+    names = sorted(n for n in os.listdir(tmp_path / "both") if not n.startswith(".tmp-"))
+    assert names == sorted(os.listdir(tmp_path / "serial")) and len(names) == 24
+    a, b = both.returns_by_label(), serial.returns_by_label()
+    assert a.keys() == b.keys() and all(np.array_equal(a[k], b[k]) for k in a)

@@ -54,6 +54,9 @@ def test_train_then_plot(tmp_path):
         (["reproduce", "boat", "--trials", "-5"], "whole number >= 1"),
         (["plot", "/nonexistent/folder"], "no results folder"),
         (["frobnicate"], "invalid choice"),
+        (["train", "--agent", "SMCLearner", "--param", "n_samples=1000000000000", "--out", "x"], "n_samples must be"),
+        (["train", "--agent", "SMCLearner", "--episodes", "2", "--out", "/proc/no-such-place/x"], "smc-marl: error:"),
+        (["train", "--agent", "SMCLearner", "--episodes", "2", "--out", "/etc/hostname"], "exists and is not a folder"),
     ],
 )
 def test_bad_arguments_one_line_nonzero(args, message):
