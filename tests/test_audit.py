@@ -307,3 +307,34 @@ def test_two_sweeps_into_one_folder_end_with_every_run_once_as_a_serial_sweep(tm
     assert names == sorted(os.listdir(tmp_path / "serial")) and len(names) == 24
     a, b = both.returns_by_label(), serial.returns_by_label()
     assert a.keys() == b.keys() and all(np.array_equal(a[k], b[k]) for k in a)
+
+
+@pytest.mark.parametrize("edit, match", [
+    (lambda r: dict(r, rng=-5), "generator state"),
+    (lambda r: dict(r, current=5), "pair of integers"),
+    (lambda r: dict(r, current=["a", 1]), "pair of integers"),
+    (lambda r: dict(r, hyperparameters=dict(r["hyperparameters"], n_samples=10**11)), "n_samples"),
+])  # fmt: skip
+def test_load_gives_one_clear_error(tmp_path, edit, match):
+    _, js = _saved(tmp_path)
+    r = json.loads(open(js).read())
+    open(js, "w").write(json.dumps(edit(r)))
+    with pytest.raises(CheckpointError, match=match):
+        SMCLearner.load(tmp_path / "ck")
+
+
+def test_load_of_a_deeply_nested_record_or_a_directory(tmp_path):
+    _, js = _saved(tmp_path)
+    open(js, "w").write("[" * 100_000 + "]" * 100_000)
+    with pytest.raises(CheckpointError, match="not a valid checkpoint record"):
+        SMCLearner.load(tmp_path / "ck")
+    os.remove(js)
+    os.mkdir(js)
+    with pytest.raises(CheckpointError, match="cannot read the checkpoint record"):
+        SMCLearner.load(tmp_path / "ck")
+
+
+@pytest.mark.parametrize("seed", [True, -1, 1.5, "x"])
+def test_agent_seed_must_be_an_integer_or_a_seed_sequence(seed):
+    with pytest.raises(ValueError, match="seed must be None, an integer >= 0"):
+        SMCLearner(O, A, seed=seed)
