@@ -27,8 +27,8 @@ float64 arrays, shared by the environment classes and the compiled engine (:mod:
   :func:`bandit_step` and :func:`bandit_observe` are the kernels. None allocates (the engine
   compiles copies of them without numba's runtime).
 
-This module imports no part of :mod:`smc_marl` (:func:`engine_env` imports
-:class:`smc_marl.engine.EngineEnv` when called).
+This module imports no part of :mod:`smc_marl` (:func:`engine_env` returns an
+:class:`envs.engine_protocol.EngineEnv`).
 
 Front ends: :class:`BanditParallelEnv` (PettingZoo ``ParallelEnv``, the one agent ``"agent_0"``,
 made by :func:`parallel_env`), its AEC version :func:`env`, the Gymnasium :class:`BanditEnv`
@@ -47,6 +47,7 @@ from gymnasium import spaces
 from numba import njit
 from pettingzoo.utils import parallel_to_aec
 
+from envs.engine_protocol import EngineEnv
 from envs._checks import check_action
 
 from envs._single_agent import SingleAgentGymEnv, SingleAgentParallelEnv, register_once
@@ -400,8 +401,6 @@ def bandit_observe(state, obs):
 
 def engine_env(**params):
     """The bandit for :func:`smc_marl.engine.run`, with the keywords of :func:`parallel_env`."""
-    from smc_marl.engine import EngineEnv
-
     e = parallel_env(**params)
     a0 = e.possible_agents[0]
     return EngineEnv(

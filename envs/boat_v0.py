@@ -33,11 +33,10 @@ from gymnasium import spaces
 from numba import njit
 from pettingzoo.utils import parallel_to_aec
 
-from envs._checks import check_action
+from envs.engine_protocol import EngineEnv
+from envs._checks import check_action, check_flag, check_int, check_real, interval_index
 
 from envs._single_agent import SingleAgentGymEnv, SingleAgentParallelEnv, register_once
-from smc_marl._validation import check_flag, check_int, check_real
-from smc_marl.discretization import interval_index
 
 __all__ = [
     "RIVER_SIZE",
@@ -966,8 +965,6 @@ def boat_observe(state, obs):
 
 def engine_env(start_points=None, **params):
     """The boat for :func:`smc_marl.engine.run`, with the same keyword arguments as :func:`parallel_env`."""
-    from smc_marl.engine import EngineEnv
-
     e = parallel_env(start_points=start_points, **params)
     a0 = e.possible_agents[0]
     return EngineEnv(

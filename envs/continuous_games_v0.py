@@ -21,7 +21,7 @@ The module holds four layers:
 - the environment, :class:`ContinuousGameEnv`, a native PettingZoo ``ParallelEnv`` made by
   :func:`parallel_env`, and its AEC version :func:`env`;
 - the same env for the compiled engine, :func:`engine_env` (a
-  :class:`smc_marl.engine.MultiEngineEnv` of the compiled functions ``games_engine_reset``,
+  :class:`envs.engine_protocol.MultiEngineEnv` of the compiled functions ``games_engine_reset``,
   ``games_engine_step``, ``games_engine_observe``).
 
 :mod:`smc_marl.metrics` evaluates policies on a :class:`ContinuousGame` (best responses, NashConv,
@@ -42,6 +42,7 @@ from gymnasium.utils import seeding
 from numba import njit
 from pettingzoo import ParallelEnv
 
+from envs.engine_protocol import MultiEngineEnv
 from envs._checks import check_action, check_options
 from pettingzoo.utils import parallel_to_aec
 
@@ -1108,12 +1109,10 @@ def engine_env(game="matcher_mismatcher", max_cycles=25, reward_scale=None, **ga
 
     Returns
     -------
-    smc_marl.engine.MultiEngineEnv
+    envs.engine_protocol.MultiEngineEnv
         ``games_engine_reset``, ``games_engine_step``, ``games_engine_observe``; two agents
         (:data:`AGENTS`), observations of size 1, no reset uniforms.
     """
-    from smc_marl.engine import MultiEngineEnv
-
     e = ContinuousGameEnv(game, max_cycles=max_cycles, reward_scale=reward_scale, **game_params)
     g = e.game
     params = np.concatenate(

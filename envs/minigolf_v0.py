@@ -39,10 +39,10 @@ from gymnasium import spaces
 from numba import njit
 from pettingzoo.utils import parallel_to_aec
 
-from envs._checks import check_action
+from envs.engine_protocol import EngineEnv
+from envs._checks import check_action, check_int, check_real
 
 from envs._single_agent import SingleAgentGymEnv, SingleAgentParallelEnv, register_once
-from smc_marl._validation import check_int, check_real
 
 __all__ = [
     "DEFAULT_PARAMS",
@@ -531,8 +531,6 @@ def minigolf_observe(state, obs):
 
 def engine_env(**params):
     """The mini-golf task for :func:`smc_marl.engine.run`, with the keywords of :func:`parallel_env`."""
-    from smc_marl.engine import EngineEnv
-
     e = parallel_env(**params)
     a0 = e.possible_agents[0]
     return EngineEnv(

@@ -31,6 +31,7 @@ from gymnasium.utils import seeding
 from numba import njit
 from pettingzoo import ParallelEnv
 
+from envs.engine_protocol import MultiEngineEnv
 from envs._checks import check_action, check_options
 from pettingzoo.utils import parallel_to_aec
 
@@ -823,8 +824,6 @@ def engine_env(n_boats=2, **kwargs):
     The same env step for step (``tests/test_engine_multi.py``); ``reset`` options and trajectory
     recording are not available in the engine.
     """
-    from smc_marl.engine import MultiEngineEnv
-
     kwargs.pop("record_trajectories", None)
     e = MultiBoatParallelEnv(n_boats=n_boats, **kwargs)
     n = e.n_boats

@@ -10,30 +10,13 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from envs._checks import interval_index  # one definition, shared with the boat's decision grid
+
 __all__ = ["interval_index", "grid_index", "StateDiscretizer", "MAX_STATES"]
 
 MAX_STATES = 10**8
 MAX_INTERVALS = 10**6
 """The most cells a :class:`StateDiscretizer` makes (tables of 10^8 states x 10 actions take 8 GB)."""
-
-
-@njit(cache=True, inline="always")
-def interval_index(value, low, high, n):
-    """Index ``min(max(floor((value - low) / (high - low) * n), 0), n - 1)`` of ``value`` among ``n``
-    equal intervals of ``[low, high]`` (values outside fall in the first or last interval).
-
-    The position is clipped to ``[0, n)`` *before* it is converted to an integer, so that any
-    float (``inf``, ``1e300``) lands in the first or last interval; a float-to-int conversion of a
-    value beyond the int64 range is undefined. NaN falls in the first interval (callers refuse NaN
-    before they get here).
-    """
-    x = (value - low) / (high - low) * n
-    if not x >= 0.0:  # negative, -inf or NaN
-        return 0
-    if x >= n:
-        return n - 1
-    i = int(np.floor(x))
-    return i if i < n else n - 1
 
 
 @njit(cache=True)

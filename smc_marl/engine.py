@@ -1,125 +1,32 @@
-"""The compiled engine: whole learning runs of one agent on one env, in a numba loop.
+"""The compiled engine: whole learning runs of one agent (:func:`run`) or several (:func:`run_multi`) in a numba loop.
 
 The engine runs the *same* agent object and the *same* functions as the PettingZoo/Gymnasium path
 (:func:`smc_marl.train`): the agent's ``select``, ``update``, ``greedy`` and ``action_of`` and the
 env's own step functions, by default compiled once more from their source with flags that change
-no result and make them faster (see "The compiled loop" below). Only the episode loop is written
-twice (here and in :mod:`smc_marl.training`); ``tests/test_engine.py`` checks that both give the
-same returns and the same final tables for the same seeds.
+no result and make them faster (see "The compiled loop" below). The episode loops are written
+here and in :mod:`smc_marl.training`; ``tests/test_engine.py`` and ``tests/test_engine_multi.py``
+check that both give the same returns and the same final tables for the same seeds.
 
-An env offers itself to the engine as an :class:`EngineEnv`: three compiled functions
-(``numba.njit``) over a float64 state array and its parameters.
+An env offers itself to the engine as an :class:`~envs.engine_protocol.EngineEnv` (one agent) or a
+:class:`~envs.engine_protocol.MultiEngineEnv` (several): compiled functions over the env's state
+and parameters, with named fields (defined in :mod:`envs.engine_protocol`, beside the envs, so that
+they depend on nothing of this library; re-exported here).
 """
 
 from __future__ import annotations
 
 import types
 import warnings
-from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 from gymnasium.utils import seeding
 import numba
 from numba import njit
 
+from envs.engine_protocol import EngineEnv, MultiEngineEnv  # the records envs offer themselves as
 from .discretization import grid_index
 
 __all__ = ["EngineEnv", "MultiEngineEnv", "run", "run_multi"]
-
-
-@dataclass(frozen=True)
-class EngineEnv:
-    """An env as the engine sees it.
-
-    Attributes
-    ----------
-    reset : compiled function ``reset(state, params, aux, u) -> None``
-        Start an episode in ``state`` from one uniform ``u`` (drawn from the env's generator, as
-        the env's own ``reset`` draws it).
-    step : compiled function ``step(state, action, params) -> (reward, terminated, truncated)``
-        One ``env.step`` of the single agent, ``action`` a float already inside the action box.
-    observe : compiled function ``observe(state, obs) -> None``
-        Write the observation into ``obs`` (float64, shape ``(obs_dim,)``).
-    params : ndarray of float64
-        The env's parameters.
-    aux : ndarray of float64
-        Any further data ``reset`` needs (the boat's start points).
-    state_size : int
-        Length of the state array.
-    obs_dim : int
-        Observation size.
-    name : str
-        For messages.
-    observation_space, action_space : gymnasium.spaces.Box, optional
-        The PettingZoo env's spaces: :func:`run` refuses an agent built for other spaces.
-    """
-
-    reset: Callable
-    step: Callable
-    observe: Callable
-    params: np.ndarray
-    aux: np.ndarray
-    state_size: int
-    obs_dim: int
-    name: str = "env"
-    observation_space: object = None
-    action_space: object = None
-
-
-@dataclass(frozen=True)
-class MultiEngineEnv:
-    """A PettingZoo ``ParallelEnv`` of several agents as the engine for several agents sees it.
-
-    The agents are numbered ``0 .. n_agents - 1`` in the order of the env's ``possible_agents``
-    (``agent_names``). The env's state is a tuple of arrays made by ``make_state()``; the compiled
-    functions receive it whole.
-
-    Attributes
-    ----------
-    reset : compiled function ``reset(state, params, aux, u) -> None``
-        Start an episode; ``u`` (float64, shape ``(n_reset_uniforms,)``) holds the uniforms the
-        env's own ``reset`` draws from its generator, in the order it draws them.
-    step : compiled function ``step(state, actions, live, params, aux, rewards, terminated, truncated) -> None``
-        One ``env.step``: ``actions`` (float64, shape ``(n_agents,)``) holds each live agent's
-        action, already inside its action box; ``live`` (bool) marks the agents in ``env.agents``
-        at the start of the step. Writes, for each live agent, its reward and whether it is
-        terminated or truncated (the env's dictionaries as arrays); entries of agents not live
-        are not read.
-    observe : compiled function ``observe(state, params, k, obs) -> None``
-        Write agent ``k``'s observation (what ``env.step`` / ``env.reset`` return for it) into
-        ``obs`` (float64, shape ``(obs_dim,)``).
-    make_state : callable
-        ``make_state() -> tuple of ndarray``: a fresh state.
-    params, aux : ndarray of float64
-        The env's parameters and any further constant data.
-    n_agents : int
-    obs_dim : int
-        Every agent's observation size.
-    n_reset_uniforms : int
-        Uniforms ``reset`` draws per episode.
-    agent_names : tuple of str
-        ``possible_agents``, in order.
-    name : str
-        For messages.
-    observation_spaces, action_spaces : tuple of gymnasium.spaces.Box, optional
-        Each agent's spaces in the PettingZoo env: :func:`run_multi` refuses agents built for other
-        spaces.
-    """
-
-    reset: Callable
-    step: Callable
-    observe: Callable
-    make_state: Callable
-    params: np.ndarray
-    aux: np.ndarray
-    n_agents: int
-    obs_dim: int
-    n_reset_uniforms: int
-    agent_names: tuple
-    name: str = "env"
-    observation_spaces: tuple = None
-    action_spaces: tuple = None
 
 
 # --------------------------------------------------------------------------------------------------
@@ -250,16 +157,20 @@ def _build_loop(functions, fast):
     return loop
 
 
-def _loop_for(functions, args, fast=True):
-    """The compiled loop for these functions, built (and compiled on ``args``) on first use."""
-    key = (functions, fast)
+def _loop_for(functions, args, fast=True, build=None):
+    """The compiled loop for these functions, built (and compiled on ``args``) on first use.
+
+    ``build`` is :func:`_build_loop` (one agent, the default) or :func:`_build_multi_loop`.
+    """
+    build = build or _build_loop
+    key = (build.__name__, functions, fast)
     loop = _LOOPS.get(key)
     if loop is None:
         if not fast:
-            loop = _build_loop(functions, fast)
+            loop = build(functions, fast)
         else:
             try:
-                loop = _build_loop(functions, fast)
+                loop = build(functions, fast)
                 loop.compile(tuple(numba.typeof(a) for a in args))
             except (numba.core.errors.NumbaError, KeyError) as exc:
                 warnings.warn(
@@ -268,7 +179,7 @@ def _loop_for(functions, args, fast=True):
                     RuntimeWarning,
                     stacklevel=3,
                 )
-                loop = _loop_for(functions, args, fast=False)  # and remembered for these functions
+                loop = _loop_for(functions, args, fast=False, build=build)  # and remembered for these functions
         _LOOPS[key] = loop
     return loop
 
@@ -473,31 +384,6 @@ def _build_multi_loop(functions, fast):
     return loop
 
 
-_MULTI_LOOPS = {}
-
-
-def _multi_loop_for(functions, args, fast=True):
-    key = (functions, fast)
-    loop = _MULTI_LOOPS.get(key)
-    if loop is None:
-        if not fast:
-            loop = _build_multi_loop(functions, fast)
-        else:
-            try:
-                loop = _build_multi_loop(functions, fast)
-                loop.compile(tuple(numba.typeof(a) for a in args))
-            except (numba.core.errors.NumbaError, KeyError) as exc:
-                warnings.warn(
-                    f"the engine runs its slower build for these functions (the fast one failed: "
-                    f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''})",
-                    RuntimeWarning,
-                    stacklevel=3,
-                )
-                loop = _multi_loop_for(functions, args, fast=False)
-        _MULTI_LOOPS[key] = loop
-    return loop
-
-
 def _agent_functions(agent):
     return (agent._select_fn, agent._update_fn, agent._greedy_fn, agent._action_fn)
 
@@ -621,7 +507,7 @@ def run_multi(
             env.params, env.aux, state, u_reset, obs, actions, live, rewards, terminated, truncated, s, i,
             m, env_rng, bool(learn), returns[:, done:done + m], lengths[done:done + m],
         )  # fmt: skip
-        _multi_loop_for(functions, args, fast=fast)(*args)
+        _loop_for(functions, args, fast=fast, build=_build_multi_loop)(*args)
         done += m
         bar.update(m)
         if callback is not None:

@@ -1,0 +1,27 @@
+"""The envs depend on nothing of the agent library (issue 13): each env module, imported and reset in a
+fresh interpreter, with its PettingZoo and engine envs built, loads no ``smc_marl`` module."""
+
+import os
+import subprocess
+import sys
+
+ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
+MODULES = ["boat_v0", "multi_boat_v0", "continuous_games_v0", "minigolf_v0", "swing_up_pendulum_v0", "bandit_v0"]
+
+CODE = """
+import importlib, sys
+for name in sys.argv[1:]:
+    m = importlib.import_module("envs." + name)
+    m.parallel_env().reset(seed=0)
+    m.engine_env()
+    loaded = sorted(k for k in sys.modules if k == "smc_marl" or k.startswith("smc_marl."))
+    print(name, ",".join(loaded) or "-")
+"""
+
+
+def test_env_modules_load_no_smc_marl_module():
+    out = subprocess.run([sys.executable, "-c", CODE, *MODULES], capture_output=True, text=True, timeout=300,
+                         env=dict(os.environ, PYTHONPATH=ROOT))  # fmt: skip
+    assert out.returncode == 0, out.stderr[-2000:]
+    lines = dict(line.split(" ", 1) for line in out.stdout.strip().splitlines())
+    assert lines == dict.fromkeys(MODULES, "-"), lines
