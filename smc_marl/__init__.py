@@ -4,7 +4,7 @@ Particle-policy actor-critic agents for continuous-action PettingZoo games.
 """
 
 from .agents import ContinuousQLearning, DiscreteSarsa, SMCLearner, TileCodingSarsa
-from .training import History, evaluate, train
+from .training import History, evaluate, train, train_gym
 
 __version__ = "0.1.0"
 
@@ -13,4 +13,4 @@ __all__ = [
     "DiscreteSarsa",
     "TileCodingSarsa",
     "ContinuousQLearning",
-    "train", "evaluate", "History", "__version__"]
+    "train", "evaluate", "train_gym", "History", "__version__"]

@@ -181,7 +181,14 @@ def _list(args):
     from .experiments import AGENTS, ENGINE_ENVS
 
     print("envs (engine, sweeps): " + ", ".join(sorted(ENGINE_ENVS)))
-    print("envs (PettingZoo):     envs.boat_v0.parallel_env(); Gymnasium: smc_marl/Boat-v0")
+    import gymnasium
+
+    import envs
+
+    modules = [m for m in envs.__all__ if m.endswith("_v0")]
+    gym_ids = sorted(k for k in gymnasium.registry if k.startswith("smc_marl/"))
+    print("envs (PettingZoo):     envs.<module>.parallel_env() for " + ", ".join(modules))
+    print("envs (Gymnasium):      " + ", ".join(gym_ids))
     print("agents:                " + ", ".join(AGENTS))
 
 

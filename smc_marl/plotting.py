@@ -16,9 +16,7 @@ __all__ = ["iqm", "iqm_ci", "learning_curves", "particle_evolution", "ParticleRe
 
 
 def _figure(figsize):
-    import matplotlib
-
-    matplotlib.use("Agg")
+    # a Figure of its own (not pyplot): it draws off-screen and leaves the caller's backend alone
     from matplotlib.figure import Figure
 
     return Figure(figsize=figsize, constrained_layout=True)

@@ -156,10 +156,7 @@ def table(results, window, n_resamples=1000):
 
 def plot(results, window, path, title=None, configs=FIGURE2):
     """The two panels of Figure 2: mean return per trial with a 95% bootstrap band over seeds."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    from matplotlib.figure import Figure
+    from matplotlib.figure import Figure  # off-screen, the caller's backend untouched
 
     fig = Figure(figsize=(13, 4.8), constrained_layout=True)
     axes = fig.subplots(1, 2, sharey=True)

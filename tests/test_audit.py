@@ -338,3 +338,25 @@ def test_load_of_a_deeply_nested_record_or_a_directory(tmp_path):
 def test_agent_seed_must_be_an_integer_or_a_seed_sequence(seed):
     with pytest.raises(ValueError, match="seed must be None, an integer >= 0"):
         SMCLearner(O, A, seed=seed)
+
+
+def test_plots_leave_the_callers_matplotlib_backend_alone(tmp_path):
+    import subprocess
+    import sys
+
+    code = (
+        "import matplotlib; matplotlib.use('svg'); import numpy as np; "
+        "from smc_marl.plotting import learning_curves; "
+        f"learning_curves({{'a': np.zeros((2, 20))}}, {str(tmp_path / 'c.png')!r}); print(matplotlib.get_backend())"
+    )
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120,
+                         env=dict(os.environ, PYTHONPATH=root))  # fmt: skip
+    assert out.returncode == 0, out.stderr[-1500:]
+    assert out.stdout.strip() == "svg" and (tmp_path / "c.png").exists()
+
+
+def test_train_gym_is_exported():
+    import smc_marl
+
+    assert "train_gym" in smc_marl.__all__ and callable(smc_marl.train_gym)

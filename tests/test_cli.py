@@ -25,6 +25,7 @@ def test_help_everywhere(args):
 def test_list():
     out = _run("list").stdout
     assert "boat_v0" in out and "SMCLearner" in out and "ContinuousQLearning" in out
+    assert "multi_boat_v0" in out and "continuous_games_v0" in out and "smc_marl/Bandit-v0" in out
 
 
 def test_reproduce_boat_tiny(tmp_path):
