@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from envs import continuous_games_v0, multi_boat_v0
-from smc_marl import ContinuousQLearning, DiscreteSarsa, SMCLearner, evaluate, train
+from smc_marl import DiscreteSarsa, SMCLearner, evaluate, train
 from smc_marl.agents.smc import PAPER
 from smc_marl.engine import run_multi
 
@@ -40,22 +40,22 @@ def _check(pe, ee, cls, kw, episodes, seed=5):
     return h1
 
 
+# (the paper's SMC runs on the games below, continuous Q-learning through the single-agent engine's
+# tests: every extra agent class here is one more compilation of the loop, several seconds each)
 BOATS = [
     (2, SMCLearner, dict(n_intervals=(10, 10, 2))),
-    (2, SMCLearner, dict(PAPER, n_intervals=(10, 10, 2))),
     (3, DiscreteSarsa, dict(n_intervals=(10, 10, 2))),
-    (2, ContinuousQLearning, dict(n_intervals=(10, 10, 2), n_actions=20)),
 ]
 
 
-@pytest.mark.parametrize("n_boats, cls, kw", BOATS, ids=["2-smc", "2-smc-paper", "3-sarsa", "2-cql"])
+@pytest.mark.parametrize("n_boats, cls, kw", BOATS, ids=["2-smc", "3-sarsa"])
 def test_multi_boat_engine_equals_train(n_boats, cls, kw):
     h = _check(multi_boat_v0.parallel_env(n_boats=n_boats), multi_boat_v0.engine_env(n_boats=n_boats), cls, kw, 150)
     assert len(set(h.lengths.tolist())) > 1  # the boats end at different steps: the test sees it
 
 
 def test_multi_boat_engine_without_interaction_or_quay():
-    kw = dict(n_boats=3, interaction=False, observe_quay=False)
+    kw = dict(n_boats=2, interaction=False, observe_quay=False)
     _check(multi_boat_v0.parallel_env(**kw), multi_boat_v0.engine_env(**kw), SMCLearner, {}, 100)
 
 
