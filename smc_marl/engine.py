@@ -133,13 +133,19 @@ def _fast_copy(f):
     return copy
 
 
-def _build_loop(functions, fast):
+def _parts(functions, fast):
+    """What both loops are built from: the flags, the functions (fast copies or shared), the inlined helpers."""
     flags = _FAST_FLAGS if fast else {}
-    select, update, greedy, action_of, env_reset, env_step, env_observe = (
-        map(_fast_copy, functions) if fast else functions
-    )
+    fns = tuple(map(_fast_copy, functions)) if fast else tuple(functions)
     grid_index_ = njit(inline="always", **flags)(grid_index.py_func)
     fill = njit(inline="always", **flags)(_fill)
+    return flags, fns, grid_index_, fill
+
+
+def _build_loop(functions, fast):
+    flags, (select, update, greedy, action_of, env_reset, env_step, env_observe), grid_index_, fill = _parts(
+        functions, fast
+    )
     episodes = njit(inline="always", **flags)(_episodes)
 
     @njit(**flags)
@@ -313,12 +319,9 @@ def run(
 
 
 def _build_multi_loop(functions, fast):
-    flags = _FAST_FLAGS if fast else {}
-    select, update, greedy, action_of, env_reset, env_step, env_observe = (
-        map(_fast_copy, functions) if fast else functions
+    flags, (select, update, greedy, action_of, env_reset, env_step, env_observe), grid_index_, fill = _parts(
+        functions, fast
     )
-    grid_index_ = njit(inline="always", **flags)(grid_index.py_func)
-    fill = njit(inline="always", **flags)(_fill)
 
     @njit(**flags)
     def loop(
