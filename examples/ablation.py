@@ -29,7 +29,6 @@ domain and seed: final, peak and first-10% levels).
 
 from __future__ import annotations
 
-import argparse
 import csv
 import os
 import sys
@@ -38,6 +37,7 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
+import tyro
 
 sys.path.insert(0, os.path.abspath(os.path.join(os.path.dirname(__file__), "..")))
 
@@ -152,19 +152,33 @@ def summarise_run(returns):
     return float(returns[-tenth:].mean()), float(blocks.max()), float(returns[:tenth].mean())
 
 
-def parse(argv=None):
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--seeds", type=int, default=10, help="runs per configuration and domain")
-    p.add_argument("--base-seed", type=int, default=0)
-    p.add_argument("--domains", default=",".join(DOMAINS), help="comma-separated names of DOMAINS")
-    p.add_argument("--configs", default="", help="comma-separated indices into configs() (default: all)")
-    p.add_argument("--boat-trials", type=int, default=None, help="trials per boat run (default 50000)")
-    p.add_argument("--trials-factor", type=float, default=1.0, help="multiply every domain's trials (a quick look: 0.1)")
-    p.add_argument("--jobs", type=int, default=1, help="worker processes")
-    p.add_argument("--cache", default="results/ablation-cache", help="folder keeping each run's summary")
-    p.add_argument("--out", default="results/ablation", help="output folder")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
-    return p.parse_args(argv)
+@dataclass
+class Args:
+    seeds: int = 10
+    """runs per configuration and domain"""
+    base_seed: int = 0
+    """base seed: run k of every configuration uses seeds derived from (base_seed, k)"""
+    domains: str = ",".join(DOMAINS)
+    """comma-separated names of DOMAINS"""
+    configs: str = ""
+    """comma-separated indices into configs() (empty: all)"""
+    boat_trials: int | None = None
+    """trials per boat run (None: the domain's 50000)"""
+    trials_factor: float = 1.0
+    """multiply every domain's trials (a quick look: 0.1)"""
+    jobs: int = 1
+    """worker processes"""
+    cache: str = "results/ablation-cache"
+    """folder keeping each run's summary"""
+    out: str = "results/ablation"
+    """output folder"""
+    quiet: bool = False
+    """no progress bar"""
+
+
+def parse_args(argv=None) -> Args:
+    """The ``Args`` of a command line (``argv``: a list of strings; None: ``sys.argv[1:]``)."""
+    return tyro.cli(Args, args=argv, description=__doc__)
 
 
 def _trials(args, name):
@@ -178,7 +192,7 @@ def main(argv=None):
 
     from smc_marl.analysis import bootstrap_mean_ci
 
-    args = parse(argv)
+    args = parse_args(argv)
     domains = [d for d in args.domains.split(",") if d]
     for d in domains:
         if d not in DOMAINS:

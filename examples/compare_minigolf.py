@@ -22,13 +22,14 @@ compiled engine. Writes into ``--out``:
 
 from __future__ import annotations
 
-import argparse
 import os
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
 
 import numpy as np
+import tyro
 
 sys.path.insert(0, os.path.abspath(os.path.join(os.path.dirname(__file__), "..")))
 
@@ -47,20 +48,35 @@ CONFIGS = (
 )
 
 
-def parse(argv=None):
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--seeds", type=int, default=20, help="independent runs per configuration")
-    p.add_argument("--trials", type=int, default=50_000, help="trials (episodes) per run")
-    p.add_argument("--seed", type=int, default=0, help="base seed")
-    p.add_argument("--reward-scale", type=float, default=1.0, help="the env's reward_scale, for every algorithm")
-    p.add_argument("--n-intervals", type=int, default=None, help="state grid (default envs.minigolf_v0.N_INTERVALS)")
-    p.add_argument("--eval-episodes", type=int, default=1000, help="greedy episodes per seed after learning")
-    p.add_argument("--jobs", type=int, default=1, help="worker processes (at most 2 on a shared machine)")
-    p.add_argument("--configs", default="", help="comma-separated indices into CONFIGS (default: all)")
-    p.add_argument("--cache", default="", help="folder keeping each run's result (run a comparison in parts)")
-    p.add_argument("--out", default="docs", help="output folder")
-    p.add_argument("--prefix", default="minigolf", help="output file prefix")
-    return p.parse_args(argv)
+@dataclass
+class Args:
+    seeds: int = 20
+    """independent runs per configuration"""
+    trials: int = 50_000
+    """trials (episodes) per run"""
+    seed: int = 0
+    """base seed"""
+    reward_scale: float = 1.0
+    """the env's reward_scale, for every algorithm"""
+    n_intervals: int | None = None
+    """state grid (None: envs.minigolf_v0.N_INTERVALS)"""
+    eval_episodes: int = 1000
+    """greedy episodes per seed after learning"""
+    jobs: int = 1
+    """worker processes (at most 2 on a shared machine)"""
+    configs: str = ""
+    """comma-separated indices into CONFIGS (empty: all)"""
+    cache: str = ""
+    """folder keeping each run's result (run a comparison in parts)"""
+    out: str = "docs"
+    """output folder"""
+    prefix: str = "minigolf"
+    """output file prefix"""
+
+
+def parse_args(argv=None) -> Args:
+    """The ``Args`` of a command line (``argv``: a list of strings; None: ``sys.argv[1:]``)."""
+    return tyro.cli(Args, args=argv, description=__doc__)
 
 
 def seeds_for(base_seed, index):
@@ -228,7 +244,7 @@ def plot(results, window, path, title, reward_label, success_label):
 
 
 def main(argv=None):
-    args = parse(argv)
+    args = parse_args(argv)
     t0 = time.perf_counter()
     results = run_all(args)
     seconds = time.perf_counter() - t0

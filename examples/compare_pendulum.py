@@ -30,12 +30,13 @@ into a tail of its own parameter array; the dynamics, and therefore the runs, ar
 
 from __future__ import annotations
 
-import argparse
 import os
 import sys
 import time
+from dataclasses import dataclass
 
 import numpy as np
+import tyro
 from numba import njit
 
 sys.path.insert(0, os.path.abspath(os.path.dirname(__file__)))
@@ -76,25 +77,41 @@ def recorded_t_up(engine_env):
     return p[_REC + 1 : _REC + 1 + n] * p[pendulum.P_DT]
 
 
-def parse(argv=None):
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--seeds", type=int, default=20, help="independent runs per configuration")
-    p.add_argument("--trials", type=int, default=20_000, help="trials (episodes) per run")
-    p.add_argument("--seed", type=int, default=0, help="base seed")
-    p.add_argument("--hold-steps", type=int, default=5, help="control steps (0.02 s) per decision, for every algorithm")
-    p.add_argument("--reward-scale", type=float, default=1.0, help="the env's reward_scale, for every algorithm")
-    p.add_argument("--random-start", action="store_true", help="Doya's random start angle instead of hanging down")
-    p.add_argument("--n-intervals", type=int, default=None, help="state grid per variable (default N_INTERVALS)")
-    p.add_argument(
-        "--eval-episodes", type=int, default=None, help="greedy trials per seed (default 1, or 100 with --random-start)"
-    )
-    p.add_argument("--success-time", type=float, default=10.0, help="a trial succeeds when t_up exceeds this (s)")
-    p.add_argument("--jobs", type=int, default=1, help="worker processes (at most 2 on a shared machine)")
-    p.add_argument("--configs", default="", help="comma-separated indices into CONFIGS (default: all)")
-    p.add_argument("--cache", default="", help="folder keeping each run's result (run a comparison in parts)")
-    p.add_argument("--out", default="docs", help="output folder")
-    p.add_argument("--prefix", default="pendulum", help="output file prefix")
-    return p.parse_args(argv)
+@dataclass
+class Args:
+    seeds: int = 20
+    """independent runs per configuration"""
+    trials: int = 20_000
+    """trials (episodes) per run"""
+    seed: int = 0
+    """base seed"""
+    hold_steps: int = 5
+    """control steps (0.02 s) per decision, for every algorithm"""
+    reward_scale: float = 1.0
+    """the env's reward_scale, for every algorithm"""
+    random_start: bool = False
+    """Doya's random start angle instead of hanging down"""
+    n_intervals: int | None = None
+    """state grid per variable (None: N_INTERVALS)"""
+    eval_episodes: int | None = None
+    """greedy trials per seed (None: 1, or 100 with --random-start)"""
+    success_time: float = 10.0
+    """a trial succeeds when t_up exceeds this (s)"""
+    jobs: int = 1
+    """worker processes (at most 2 on a shared machine)"""
+    configs: str = ""
+    """comma-separated indices into CONFIGS (empty: all)"""
+    cache: str = ""
+    """folder keeping each run's result (run a comparison in parts)"""
+    out: str = "docs"
+    """output folder"""
+    prefix: str = "pendulum"
+    """output file prefix"""
+
+
+def parse_args(argv=None) -> Args:
+    """The ``Args`` of a command line (``argv``: a list of strings; None: ``sys.argv[1:]``)."""
+    return tyro.cli(Args, args=argv, description=__doc__)
 
 
 def env_kwargs(args):
@@ -126,7 +143,7 @@ def run_one(job):
 
 
 def main(argv=None):
-    args = parse(argv)
+    args = parse_args(argv)
     t0 = time.perf_counter()
     results = run_all(args, run_one, ("returns", "success", "g_return", "g_success", "g_t_up"))
     seconds = time.perf_counter() - t0

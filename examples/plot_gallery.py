@@ -12,12 +12,11 @@
 
 from __future__ import annotations
 
-import argparse
-import dataclasses
 import os
 from dataclasses import dataclass
 
 import numpy as np
+import tyro
 
 
 @dataclass
@@ -32,11 +31,13 @@ class Args:
     """particle snapshots over training"""
 
 
-def main():
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    for f in dataclasses.fields(Args):
-        p.add_argument(f"--{f.name}", type=type(f.default), default=f.default)
-    args = Args(**vars(p.parse_args()))
+def parse_args(argv=None) -> Args:
+    """The ``Args`` of a command line (``argv``: a list of strings; None: ``sys.argv[1:]``)."""
+    return tyro.cli(Args, args=argv, description=__doc__)
+
+
+def main(argv=None):
+    args = parse_args(argv)
 
     from envs import boat_v0
     from smc_marl import SMCLearner

@@ -12,10 +12,10 @@ performance and convergence time with CIs) and ``meta.json`` into ``--out``.
 
 from __future__ import annotations
 
-import argparse
-import dataclasses
 import sys
 from dataclasses import dataclass
+
+import tyro
 
 
 @dataclass
@@ -34,23 +34,18 @@ class Args:
     """no progress bar"""
 
 
-def parse(argv=None) -> Args:
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    for f in dataclasses.fields(Args):
-        if f.type in (bool, "bool"):
-            p.add_argument(f"--{f.name}", action="store_true", help=f.metadata.get("doc", ""))
-        else:
-            p.add_argument(f"--{f.name}", type=type(f.default), default=f.default)
-    return Args(**vars(p.parse_args(argv)))
+def parse_args(argv=None) -> Args:
+    """The ``Args`` of a command line (``argv``: a list of strings; None: ``sys.argv[1:]``)."""
+    return tyro.cli(Args, args=argv, description=__doc__)
 
 
 def main(argv=None):
     from smc_marl.reproduction import run_boat, write_outputs
 
-    args = parse(argv)
+    args = parse_args(argv)
     res, seconds = run_boat(args.seeds, args.trials, args.seed, workers=args.workers or None, progress=not args.quiet)
     meta = dict(seeds=args.seeds, trials=args.trials, base_seed=args.seed, seconds=round(seconds, 1),
-                command="python examples/reproduce_boat.py " + " ".join(sys.argv[1:]))
+                command="python examples/reproduce_boat.py " + " ".join(argv if argv is not None else sys.argv[1:]))
     md, _ = write_outputs(res, args.out, meta)
     print(md)
     print(f"{seconds:.0f} s; wrote {args.out}/figure2.png, table.md, returns.npz, meta.json")

@@ -1,7 +1,8 @@
 """Independent learners steering several boats to one quay (envs.multi_boat_v0), with and without interaction.
 
 One file, CleanRL style: the hyperparameters are the ``Args`` dataclass below (each field documented;
-every field is a command-line flag); the run prints a table and saves pictures to ``--out``.
+every field is a command-line flag, booleans as ``--engine`` / ``--no-engine``); the run prints a table
+and saves pictures to ``--out``.
 
 For every learner in ``--algos``, every condition in ``--conditions`` (``on``: the one-berth quay and
 collisions of :mod:`envs.multi_boat_v0`; ``off``: ``interaction=False``, the boats sail independently)
@@ -27,10 +28,7 @@ Examples::
 
 from __future__ import annotations
 
-import argparse
-import ast
 import dataclasses
-import inspect
 import json
 import os
 import sys
@@ -39,6 +37,7 @@ from collections import Counter
 from dataclasses import dataclass
 
 import numpy as np
+import tyro
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
@@ -87,33 +86,9 @@ class Args:
     """train in the compiled engine (smc_marl.engine.run_multi: the same numbers as smc_marl.train, faster)"""
 
 
-def _field_docs(cls):
-    """The docstring under each field of a dataclass, read from its source."""
-    tree = ast.parse(inspect.getsource(cls))
-    body = tree.body[0].body
-    docs = {}
-    for node, nxt in zip(body, body[1:]):
-        if isinstance(node, ast.AnnAssign) and isinstance(nxt, ast.Expr) and isinstance(nxt.value, ast.Constant):
-            docs[node.target.id] = " ".join(str(nxt.value.value).split())
-    return docs
-
-
-def _bool(s):
-    if s.lower() in ("1", "true", "yes", "on"):
-        return True
-    if s.lower() in ("0", "false", "no", "off"):
-        return False
-    raise argparse.ArgumentTypeError(f"expected a boolean, got {s!r}")
-
-
 def parse_args(argv=None) -> Args:
-    docs = _field_docs(Args)
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    for f in dataclasses.fields(Args):
-        typ = _bool if isinstance(f.default, bool) else type(f.default)
-        parser.add_argument("--" + f.name.replace("_", "-"), type=typ, default=f.default,
-                            help=f"{docs.get(f.name, '')} (default: {f.default})")
-    return Args(**vars(parser.parse_args(argv)))
+    """The ``Args`` of a command line (``argv``: a list of strings; None: ``sys.argv[1:]``)."""
+    return tyro.cli(Args, args=argv, description=__doc__)
 
 
 def make_env(args, condition, factory=multi_boat_v0.parallel_env, **kw):

@@ -1,10 +1,11 @@
 """Self-play towards mixed equilibria: the games preset of SMC-learning against value-based learners.
 
 One file, CleanRL style: the hyperparameters are the ``Args`` dataclass below (each field documented,
-every field a command-line flag). For every game in ``--games``, learner in ``--algos`` and seed, two
-copies of the learner (one per player, each with its own generator) play ``--episodes`` episodes in
-the compiled engine (:func:`smc_marl.engine.run_multi`, the same run as :func:`smc_marl.train`). At
-the end the script reads each player's
+every field a command-line flag, booleans as ``--plots-only`` / ``--no-plots-only``). For every game
+in ``--games``, learner in ``--algos`` and seed, two copies of the learner (one per player, each with
+its own generator) play ``--episodes`` episodes in the compiled engine
+(:func:`smc_marl.engine.run_multi`, the same run as :func:`smc_marl.train`). At the end the script
+reads each player's
 
 * **current** policy (:func:`smc_marl.metrics.policy_of`: an SMC agent's particles and weights, a
   SARSA agent's Boltzmann policy, continuous Q-learning's greedy action) and
@@ -40,7 +41,6 @@ Examples::
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import json
 import os
@@ -50,6 +50,7 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
+import tyro
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
@@ -91,11 +92,8 @@ class Args:
 
 
 def parse_args(argv=None) -> Args:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    for f in dataclasses.fields(Args):
-        kind = (lambda v: v.lower() in ("1", "true", "yes")) if isinstance(f.default, bool) else type(f.default)
-        p.add_argument("--" + f.name.replace("_", "-"), type=kind, default=f.default)
-    return Args(**vars(p.parse_args(argv)))
+    """The ``Args`` of a command line (``argv``: a list of strings; None: ``sys.argv[1:]``)."""
+    return tyro.cli(Args, args=argv, description=__doc__)
 
 
 AVERAGES = dict(gamma=0.0, step_size="visit", alpha0=1.0, alpha_decay=1.0)

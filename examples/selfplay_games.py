@@ -22,10 +22,7 @@ Examples::
 
 from __future__ import annotations
 
-import argparse
-import ast
 import dataclasses
-import inspect
 import json
 import os
 import sys
@@ -33,6 +30,7 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+import tyro
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
@@ -78,26 +76,9 @@ class Args:
     """folder for the pictures and the json file"""
 
 
-def _field_docs(cls):
-    """The docstring under each field of a dataclass, read from its source."""
-    tree = ast.parse(inspect.getsource(cls))
-    body = tree.body[0].body
-    docs = {}
-    for node, nxt in zip(body, body[1:]):
-        if isinstance(node, ast.AnnAssign) and isinstance(nxt, ast.Expr) and isinstance(nxt.value, ast.Constant):
-            docs[node.target.id] = " ".join(str(nxt.value.value).split())
-    return docs
-
-
 def parse_args(argv=None) -> Args:
-    docs = _field_docs(Args)
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    for f in dataclasses.fields(Args):
-        parser.add_argument(
-            "--" + f.name.replace("_", "-"), type=type(f.default), default=f.default,
-            help=f"{docs.get(f.name, '')} (default: {f.default})",
-        )
-    return Args(**vars(parser.parse_args(argv)))
+    """The ``Args`` of a command line (``argv``: a list of strings; None: ``sys.argv[1:]``)."""
+    return tyro.cli(Args, args=argv, description=__doc__)
 
 
 ALGOS = ("smc", "smc_fixed", "smc_table2", "sarsa", "cql")
