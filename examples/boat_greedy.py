@@ -12,7 +12,6 @@ the quay (the reward falls linearly from +10 on the quay to -10 at 10 from it). 
 
 from __future__ import annotations
 
-import argparse
 import os
 import sys
 import time
@@ -20,24 +19,28 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
+import tyro
 
 sys.path.insert(0, os.path.abspath(os.path.join(os.path.dirname(__file__), "..")))
 
 
 @dataclass(frozen=True)
 class Args:
-    """The script's settings (``--name`` on the command line)."""
-
-    #: runs per configuration (Figure 2's seeds 0..seeds-1)
     seeds: int = 10
-    #: learning trials per run
+    """runs per configuration (Figure 2's seeds 0..seeds-1)"""
     trials: int = 200_000
-    #: trials of the training policy from each start point
+    """learning trials per run"""
     episodes: int = 100
-    #: worker processes
+    """trials of the training policy from each start point"""
     jobs: int = 1
-    #: output folder
+    """worker processes"""
     out: str = "results/boat"
+    """output folder"""
+
+
+def parse_args(argv=None) -> Args:
+    """The ``Args`` of a command line (``argv``: a list of strings; None: ``sys.argv[1:]``)."""
+    return tyro.cli(Args, args=argv, description=__doc__)
 
 
 def configs():
@@ -54,25 +57,19 @@ def configs():
 
 
 def run_one(job):
-    from envs import boat_v0
-
     from smc_marl.engine import run
-    from smc_marl.experiments import seeds_for
-    from smc_marl.reproduction import AgentConfig, start_point_returns
+    from smc_marl.experiments import Config, seeds_for
+    from smc_marl.reproduction import start_point_returns
 
     label, cls_name, kwargs, index, trials, episodes = job
-    env = boat_v0.parallel_env()
     agent_seed, env_seed = seeds_for(0, index)
-    agent = AgentConfig(label, cls_name, kwargs).make(env.observation_space("boat_0"), env.action_space("boat_0"), agent_seed)
-    run(agent, boat_v0.engine_env(), trials, seed=env_seed)
+    agent, engine_env = Config(cls_name, kwargs, "boat_v0", {}, trials, label).make(agent_seed)
+    run(agent, engine_env, trials, seed=env_seed)
     return start_point_returns(agent, episodes=episodes, seed=index)
 
 
 def main(argv=None):
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    for name, default in Args().__dict__.items():
-        p.add_argument(f"--{name}", type=type(default), default=default)
-    args = Args(**vars(p.parse_args(argv)))
+    args = parse_args(argv)
     jobs = [(lab, cls, kw, k, args.trials, args.episodes) for lab, cls, kw in configs() for k in range(args.seeds)]
     t0 = time.perf_counter()
     if args.jobs > 1:

@@ -72,6 +72,47 @@ def _hyperparameters(agent):
     return out
 
 
+def _seed_to_json(seed):
+    """The agent's seed as JSON: an integer, null, or a ``numpy.random.SeedSequence`` as its fields."""
+    if seed is None or (isinstance(seed, (int, np.integer)) and not isinstance(seed, bool)):
+        return None if seed is None else int(seed)
+    if isinstance(seed, np.random.SeedSequence):
+        entropy = seed.entropy
+        return {
+            "entropy": int(entropy) if isinstance(entropy, (int, np.integer)) else [int(x) for x in entropy],
+            "spawn_key": [int(x) for x in seed.spawn_key],
+            "pool_size": int(seed.pool_size),
+            "n_children_spawned": int(seed.n_children_spawned),
+        }
+    raise ValueError(f"cannot save an agent seeded with {type(seed).__name__} (an int, None or a SeedSequence)")
+
+
+def _seed_from_json(value):
+    """The inverse of :func:`_seed_to_json`, checked: a clear error for anything else."""
+    def nonneg_int(x):
+        return isinstance(x, int) and not isinstance(x, bool) and x >= 0
+
+    if value is None or nonneg_int(value):
+        return value
+    fields = {"entropy", "spawn_key", "pool_size", "n_children_spawned"}
+    if isinstance(value, dict) and set(value) == fields:
+        entropy, key = value["entropy"], value["spawn_key"]
+        if (
+            (nonneg_int(entropy) or (isinstance(entropy, list) and all(map(nonneg_int, entropy))))
+            and isinstance(key, list) and all(map(nonneg_int, key))
+            and nonneg_int(value["pool_size"]) and 4 <= value["pool_size"] <= 1024
+            and nonneg_int(value["n_children_spawned"])
+        ):  # fmt: skip
+            return np.random.SeedSequence(
+                entropy, spawn_key=tuple(key), pool_size=value["pool_size"],
+                n_children_spawned=value["n_children_spawned"],
+            )  # fmt: skip
+    raise CheckpointError(
+        f"checkpoint's seed must be a non-negative integer, null or a SeedSequence record "
+        f"(entropy, spawn_key, pool_size in [4, 1024], n_children_spawned), got {value!r}"
+    )
+
+
 def save_agent(agent, path):
     """Write ``agent`` to ``<path>.npz`` and ``<path>.json``; returns the two paths."""
     from . import __version__
@@ -85,7 +126,7 @@ def save_agent(agent, path):
         "class": type(agent).__name__,
         "version": __version__,
         "hyperparameters": _hyperparameters(agent),
-        "seed": agent.seed if isinstance(agent.seed, (int, type(None))) else repr(agent.seed),
+        "seed": _seed_to_json(agent.seed),
         "observation_space": _space_to_json(agent.observation_space, "observation_space", arrays),
         "action_space": _space_to_json(agent.action_space, "action_space", arrays),
         "rng": agent.rng.bit_generator.state,
@@ -161,14 +202,12 @@ def load_agent(cls, path):
     problems = agent._table_problems()
     if problems:
         raise CheckpointError(f"{npz_path}: " + "; ".join(problems))
-    seed = record.get("seed")
-    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int)):
-        raise CheckpointError(f"checkpoint's seed must be an integer or null, got {seed!r}")
+    seed = _seed_from_json(record.get("seed"))
     try:
         agent.rng.bit_generator.state = record["rng"]
     except (TypeError, ValueError, KeyError, OverflowError) as exc:
         raise CheckpointError(f"checkpoint's generator state is invalid: {exc}") from None
-    agent.seed = record.get("seed")
+    agent.seed = seed
     if agent.counters[0] < 0:
         raise CheckpointError(f"{npz_path}: the trial counter is {int(agent.counters[0])}, it must be >= 0")
     # the compiled functions index the tables with these: range-check them before numba sees them

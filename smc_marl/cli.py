@@ -116,7 +116,7 @@ def _reproduce_boat(args):
     )
     meta = dict(
         budget, variant=args.variant, base_seed=args.seed, seconds=round(seconds, 1),
-        configs={c.label: dict(agent=c.agent, **c.kwargs) for c in configs},
+        configs={c.label: dict(agent=c.agent, **c.agent_kwargs) for c in configs},
         command=" ".join(["smc-marl"] + sys.argv[1:]),
     )  # fmt: skip
     md, _ = write_outputs(res, args.out, meta)
@@ -154,11 +154,7 @@ def _train(args):
 
 def _check_config(cfg):
     """Build the agent and env once, so a bad hyperparameter fails here with one line, not in a worker."""
-    from . import agents as _agents
-    from .experiments import ENGINE_ENVS
-
-    _, env, name = ENGINE_ENVS[cfg.env](**cfg.env_kwargs)
-    getattr(_agents, cfg.agent)(env.observation_space(name), env.action_space(name), seed=0, **cfg.agent_kwargs)
+    cfg.make(0)
 
 
 def _plot(args):

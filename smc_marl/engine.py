@@ -15,6 +15,12 @@ they depend on nothing of this library; re-exported here).
 
 from __future__ import annotations
 
+import hashlib
+import importlib
+import importlib.util
+import inspect
+import os
+import sys
 import types
 import warnings
 
@@ -33,10 +39,11 @@ __all__ = ["EngineEnv", "MultiEngineEnv", "run", "run_multi"]
 # The compiled loop
 # --------------------------------------------------------------------------------------------------
 #
-# The loop is built once per (agent functions, env functions) and process, as a closure over them
-# (it compiles in about a second; numba cannot cache a closure on disk). By default each function is
-# a copy compiled from its own Python source (``py_func``, see ``_fast_copy``; cached on disk): the
-# same code as the PettingZoo/Gymnasium path runs, compiled with two flags that change no result:
+# The loop is built once per (agent functions, env functions) and process, and cached on disk by
+# numba (see ``_build``), so that a second process loads it instead of compiling it. By default each
+# function is a copy compiled from its own Python source (``py_func``, see ``_fast_copy``; cached on
+# disk): the same code as the PettingZoo/Gymnasium path runs, compiled with two flags that change no
+# result:
 #
 # * ``_nrt=False``: no reference counting. In the shared versions every array a function receives
 #   or slices costs two atomic operations (numba's runtime counts references to each array's
@@ -61,11 +68,9 @@ def _fill(rng, u):
 
 
 def _episodes(
-    select, update, greedy, action_of, grid_index_, fill,
-    tables, hp, counters, u_sel, u_upd,
-    obs_low, obs_high, n_intervals,
-    env_reset, env_step, env_observe, env_params, env_aux, state, obs,
-    n_episodes, agent_rng, env_rng, learn, returns, lengths,
+    select, update, greedy, action_of, env_reset, env_step, env_observe, grid_index_, fill,
+    tables, hp, counters, u_sel, u_upd, obs_low, obs_high, n_intervals,
+    env_params, env_aux, state, obs, n_episodes, agent_rng, env_rng, learn, returns, lengths,
 ):  # fmt: skip
     """The episode loop (Algorithm 1's order, as :class:`~smc_marl.agents._tabular.TabularAgent`)."""
     for ep in range(n_episodes):
@@ -133,50 +138,167 @@ def _fast_copy(f):
     return copy
 
 
-def _parts(functions, fast):
-    """What both loops are built from: the flags, the functions (fast copies or shared), the inlined helpers."""
+# The loop's source is its body's (``_episodes`` or ``_multi_episodes``) with the agent's and the
+# env's functions and the two helpers taken out of the parameters, so that they are the names of
+# the compiled functions in the loop's namespace (as in a closure). It is compiled from a small
+# module written to disk (``_loop_module``) when every function is a module-level name that can be
+# imported again, so that numba caches it like any other function and a second process loads it
+# instead of compiling it; otherwise (a function defined at a prompt or in a closure) from the same
+# source in memory, once per process.
+
+#: The loop's functions, in the order ``functions`` gives them, then its helpers.
+_FUNCTION_NAMES = ("select", "update", "greedy", "action_of", "env_reset", "env_step", "env_observe")
+_HELPER_NAMES = ("grid_index_", "fill")
+
+
+def _loop_source(kind, fast, cache, preamble=""):
+    """The loop's module source: ``loop``, compiled with the build's flags, its body's code."""
+    import ast
+    import textwrap
+
+    tree = ast.parse(textwrap.dedent(inspect.getsource(_BODIES[kind])))
+    fn = tree.body[0]
+    taken = fn.args.args[: len(_FUNCTION_NAMES + _HELPER_NAMES)]
+    assert [a.arg for a in taken] == list(_FUNCTION_NAMES + _HELPER_NAMES), "the body's first parameters"
+    fn.args.args = fn.args.args[len(taken):]
+    fn.name = "loop"
+    flags = dict(_FAST_FLAGS) if fast else {}
+    decorator = ", ".join([f"cache={cache}"] + [f"{k}={v!r}" for k, v in flags.items()])
+    return f"{preamble}from numba import njit\n\n\n@njit({decorator})\n{ast.unparse(tree)}\n"
+
+
+def _loop_namespace(functions, fast):
+    """The names the loop's source refers to: the functions (fast copies or shared) and the helpers."""
     flags = _FAST_FLAGS if fast else {}
     fns = tuple(map(_fast_copy, functions)) if fast else tuple(functions)
-    grid_index_ = njit(inline="always", **flags)(grid_index.py_func)
-    fill = njit(inline="always", **flags)(_fill)
-    return flags, fns, grid_index_, fill
+    helpers = tuple(njit(inline="always", **flags)(f) for f in (grid_index.py_func, _fill))
+    return dict(zip(_FUNCTION_NAMES + _HELPER_NAMES, fns + helpers))
 
 
-def _build_loop(functions, fast):
-    flags, (select, update, greedy, action_of, env_reset, env_step, env_observe), grid_index_, fill = _parts(
-        functions, fast
-    )
-    episodes = njit(inline="always", **flags)(_episodes)
-
-    @njit(**flags)
-    def loop(
-        tables, hp, counters, u_sel, u_upd, obs_low, obs_high, n_intervals,
-        env_params, env_aux, state, obs, n_episodes, agent_rng, env_rng, learn, returns, lengths,
-    ):  # fmt: skip
-        episodes(
-            select, update, greedy, action_of, grid_index_, fill,
-            tables, hp, counters, u_sel, u_upd, obs_low, obs_high, n_intervals,
-            env_reset, env_step, env_observe, env_params, env_aux, state, obs,
-            n_episodes, agent_rng, env_rng, learn, returns, lengths,
-        )  # fmt: skip
-
-    return loop
+def _imported(module, qualname):
+    obj = importlib.import_module(module)
+    for part in qualname.split("."):
+        obj = getattr(obj, part)
+    return obj
 
 
-def _loop_for(functions, args, fast=True, build=None):
-    """The compiled loop for these functions, built (and compiled on ``args``) on first use.
+def _reference(f):
+    """``(module, qualname)`` under which ``f`` can be imported again, or None."""
+    py = getattr(f, "py_func", None)
+    if py is None or "<" in py.__qualname__:
+        return None
+    try:
+        return (py.__module__, py.__qualname__) if _imported(py.__module__, py.__qualname__) is f else None
+    except (ImportError, AttributeError):
+        return None
 
-    ``build`` is :func:`_build_loop` (one agent, the default) or :func:`_build_multi_loop`.
+
+def _namespace_for(references, fast):
+    """Called by a loop module: its namespace from the functions' import references."""
+    return _loop_namespace(tuple(_imported(m, q) for m, q in references), fast)
+
+
+_SOURCE_DIGESTS = {}
+
+
+def _file_digest(path):
+    digest = _SOURCE_DIGESTS.get(path)
+    if digest is None:
+        with open(path, "rb") as fh:
+            digest = hashlib.sha256(fh.read()).hexdigest()
+        _SOURCE_DIGESTS[path] = digest
+    return digest
+
+
+def _loop_key(kind, references, fast):
+    """A name for the loop module that changes with any source the loop compiles.
+
+    Numba's cache checks only the stamp of the cached function's own file, not of the functions it
+    calls; the module's name therefore digests the source of this library, of the envs and of the
+    functions' own modules, and the versions of Python and numba.
     """
-    build = build or _build_loop
-    key = (build.__name__, functions, fast)
+    import envs
+
+    files = set()
+    for package in (os.path.dirname(__file__), os.path.dirname(envs.__file__)):
+        for root, dirs, names in os.walk(package):
+            dirs[:] = [d for d in dirs if d != "__pycache__"]
+            files.update(os.path.join(root, n) for n in names if n.endswith(".py"))
+    for module, _ in references:
+        path = getattr(sys.modules[module], "__file__", None)
+        if path:
+            files.add(path)
+    h = hashlib.sha256(repr((kind, references, fast, sys.version, numba.__version__)).encode())
+    for path in sorted(files):
+        h.update(path.encode() + _file_digest(path).encode())
+    return f"loop_{kind}_{'fast' if fast else 'shared'}_{h.hexdigest()[:20]}"
+
+
+def _loop_dirs():
+    """Where loop modules are written: beside this package (as numba's own cache), else the user's cache."""
+    yield os.path.join(os.path.dirname(__file__), "__pycache__", "engine_loops")
+    yield os.path.join(
+        os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache"), "smc_marl", "engine_loops"
+    )
+
+
+def _loop_module(kind, references, fast):
+    """The loop compiled from a module on disk (numba caches it), or None where nothing can be written."""
+    name = _loop_key(kind, references, fast)
+    preamble = (
+        '"""Written by smc_marl.engine: a compiled loop, cached by numba. Safe to delete."""\n\n'
+        f"from smc_marl.engine import _namespace_for\n\n"
+        f"globals().update(_namespace_for({references!r}, {fast!r}))\n"
+    )
+    text = _loop_source(kind, fast, True, preamble)
+    for folder in _loop_dirs():
+        path = os.path.join(folder, name + ".py")
+        try:
+            if not os.path.exists(path):
+                os.makedirs(folder, exist_ok=True)
+                tmp = f"{path}.{os.getpid()}.tmp"
+                with open(tmp, "w") as fh:
+                    fh.write(text)
+                try:  # create only if absent: a rewrite would change the stamp numba checks
+                    os.link(tmp, path)
+                except FileExistsError:
+                    pass
+                finally:
+                    os.unlink(tmp)
+            spec = importlib.util.spec_from_file_location(f"smc_marl._engine_loops.{name}", path)
+            module = importlib.util.module_from_spec(spec)
+            sys.modules[spec.name] = module
+            spec.loader.exec_module(module)
+            return module.loop
+        except OSError:
+            continue
+    return None
+
+
+def _build(kind, functions, fast):
+    references = tuple(map(_reference, functions))
+    if None not in references:
+        loop = _loop_module(kind, references, fast)
+        if loop is not None:
+            return loop
+    namespace = _loop_namespace(functions, fast)
+    exec(compile(_loop_source(kind, fast, False), f"<smc_marl.engine {kind} loop>", "exec"), namespace)
+    return namespace["loop"]
+
+
+def _loop_for(functions, args, fast=True, kind="single"):
+    """The compiled loop for these functions, built (and compiled on ``args``, or loaded from numba's cache) on first use.
+
+    ``kind`` is ``"single"`` (:func:`run`) or ``"multi"`` (:func:`run_multi`).
+    """
+    key = (kind, functions, fast)
     loop = _LOOPS.get(key)
     if loop is None:
         if not fast:
-            loop = build(functions, fast)
+            loop = _build(kind, functions, fast)
         else:
             try:
-                loop = build(functions, fast)
+                loop = _build(kind, functions, fast)
                 loop.compile(tuple(numba.typeof(a) for a in args))
             except (numba.core.errors.NumbaError, KeyError) as exc:
                 warnings.warn(
@@ -185,9 +307,10 @@ def _loop_for(functions, args, fast=True, build=None):
                     RuntimeWarning,
                     stacklevel=3,
                 )
-                loop = _loop_for(functions, args, fast=False, build=build)  # and remembered for these functions
+                loop = _loop_for(functions, args, fast=False, kind=kind)  # and remembered for these functions
         _LOOPS[key] = loop
     return loop
+
 
 
 def _check_spaces(agent, label, obs_space, act_space, env_name):
@@ -318,73 +441,71 @@ def run(
 # agents' draws does not matter and the same seeds give the same run on both paths.
 
 
-def _build_multi_loop(functions, fast):
-    flags, (select, update, greedy, action_of, env_reset, env_step, env_observe), grid_index_, fill = _parts(
-        functions, fast
-    )
-
-    @njit(**flags)
-    def loop(
-        tables, hp, counters, rngs, u_sel, u_upd, obs_low, obs_high, n_intervals,
-        env_params, env_aux, state, u_reset, obs, actions, live, rewards, terminated, truncated, s, i,
-        n_episodes, env_rng, learn, returns, lengths,
-    ):  # fmt: skip
-        n = live.shape[0]
-        for ep in range(n_episodes):
-            fill(env_rng, u_reset)
-            env_reset(state, env_params, env_aux, u_reset)
+def _multi_episodes(
+    select, update, greedy, action_of, env_reset, env_step, env_observe, grid_index_, fill,
+    tables, hp, counters, rngs, u_sel, u_upd, obs_low, obs_high, n_intervals,
+    env_params, env_aux, state, u_reset, obs, actions, live, rewards, terminated, truncated, s, i,
+    n_episodes, env_rng, learn, returns, lengths,
+):  # fmt: skip
+    """The episode loop for several agents (the order of :func:`smc_marl.training.train`)."""
+    n = live.shape[0]
+    for ep in range(n_episodes):
+        fill(env_rng, u_reset)
+        env_reset(state, env_params, env_aux, u_reset)
+        for k in range(n):
+            live[k] = True
+            env_observe(state, env_params, k, obs[k])
+            s[k] = grid_index_(obs[k], obs_low[k], obs_high[k], n_intervals[k])
+            if learn:
+                fill(rngs[k], u_sel)
+                i[k] = select(tables[k], hp[k], counters[k][0], s[k], u_sel)
+            else:
+                i[k] = greedy(tables[k], s[k])
+        steps = 0
+        while True:
             for k in range(n):
-                live[k] = True
-                env_observe(state, env_params, k, obs[k])
-                s[k] = grid_index_(obs[k], obs_low[k], obs_high[k], n_intervals[k])
+                if live[k]:
+                    actions[k] = action_of(tables[k], hp[k], s[k], i[k])
+            env_step(state, actions, live, env_params, env_aux, rewards, terminated, truncated)
+            steps += 1
+            any_live = False
+            for k in range(n):
+                if not live[k]:
+                    continue
+                returns[k, ep] += rewards[k]
+                ended = terminated[k] or truncated[k]
                 if learn:
-                    fill(rngs[k], u_sel)
-                    i[k] = select(tables[k], hp[k], counters[k][0], s[k], u_sel)
-                else:
-                    i[k] = greedy(tables[k], s[k])
-            steps = 0
-            while True:
-                for k in range(n):
-                    if live[k]:
-                        actions[k] = action_of(tables[k], hp[k], s[k], i[k])
-                env_step(state, actions, live, env_params, env_aux, rewards, terminated, truncated)
-                steps += 1
-                any_live = False
-                for k in range(n):
-                    if not live[k]:
-                        continue
-                    returns[k, ep] += rewards[k]
-                    ended = terminated[k] or truncated[k]
-                    if learn:
-                        if terminated[k]:
-                            s2 = s[k]
-                            i2 = i[k]
-                        else:
-                            env_observe(state, env_params, k, obs[k])
-                            s2 = grid_index_(obs[k], obs_low[k], obs_high[k], n_intervals[k])
-                            fill(rngs[k], u_sel)
-                            i2 = select(tables[k], hp[k], counters[k][0], s2, u_sel)
-                        fill(rngs[k], u_upd)
-                        i2 = update(
-                            tables[k], hp[k], counters[k][0], s[k], i[k], rewards[k], s2, i2, terminated[k], u_upd
-                        )
-                        if ended:
-                            counters[k][0] += 1
-                        s[k] = s2
-                        i[k] = i2
-                    elif not ended:
-                        env_observe(state, env_params, k, obs[k])
-                        s[k] = grid_index_(obs[k], obs_low[k], obs_high[k], n_intervals[k])
-                        i[k] = greedy(tables[k], s[k])
-                    if ended:
-                        live[k] = False
+                    if terminated[k]:
+                        s2 = s[k]
+                        i2 = i[k]
                     else:
-                        any_live = True
-                if not any_live:
-                    break
-            lengths[ep] = steps
+                        env_observe(state, env_params, k, obs[k])
+                        s2 = grid_index_(obs[k], obs_low[k], obs_high[k], n_intervals[k])
+                        fill(rngs[k], u_sel)
+                        i2 = select(tables[k], hp[k], counters[k][0], s2, u_sel)
+                    fill(rngs[k], u_upd)
+                    i2 = update(
+                        tables[k], hp[k], counters[k][0], s[k], i[k], rewards[k], s2, i2, terminated[k], u_upd
+                    )
+                    if ended:
+                        counters[k][0] += 1
+                    s[k] = s2
+                    i[k] = i2
+                elif not ended:
+                    env_observe(state, env_params, k, obs[k])
+                    s[k] = grid_index_(obs[k], obs_low[k], obs_high[k], n_intervals[k])
+                    i[k] = greedy(tables[k], s[k])
+                if ended:
+                    live[k] = False
+                else:
+                    any_live = True
+            if not any_live:
+                break
+        lengths[ep] = steps
 
-    return loop
+
+#: Each loop's body (see ``_loop_source``).
+_BODIES = {"single": _episodes, "multi": _multi_episodes}
 
 
 def _agent_functions(agent):
@@ -510,7 +631,7 @@ def run_multi(
             env.params, env.aux, state, u_reset, obs, actions, live, rewards, terminated, truncated, s, i,
             m, env_rng, bool(learn), returns[:, done:done + m], lengths[done:done + m],
         )  # fmt: skip
-        _loop_for(functions, args, fast=fast, build=_build_multi_loop)(*args)
+        _loop_for(functions, args, fast=fast, kind="multi")(*args)
         done += m
         bar.update(m)
         if callback is not None:

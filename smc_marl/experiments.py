@@ -132,6 +132,15 @@ class Config:
         d = json.loads(text)
         return cls(**d)
 
+    def make(self, seed):
+        """``(agent, engine_env)``: the configuration's agent, seeded with ``seed``, and its env for the engine."""
+        from . import agents as _agents
+
+        engine_env, pz_env, name = ENGINE_ENVS[self.env](**self.env_kwargs)
+        cls = getattr(_agents, self.agent)
+        agent = cls(pz_env.observation_space(name), pz_env.action_space(name), seed=seed, **self.agent_kwargs)
+        return agent, engine_env
+
     @property
     def key(self) -> str:
         """A short stable hash of :meth:`to_json`."""
@@ -148,15 +157,12 @@ def run_config(config_json, seed, base_seed=0):
     dict
         ``returns`` (float64, episodes), ``lengths`` (int64, episodes), ``seconds`` (wall time).
     """
-    from . import agents as _agents
     from .engine import run
 
     cfg = Config.from_json(config_json)
     t0 = time.perf_counter()
-    engine_env, pz_env, name = ENGINE_ENVS[cfg.env](**cfg.env_kwargs)
     agent_seed, env_seed = seeds_for(base_seed, seed)
-    cls = getattr(_agents, cfg.agent)
-    agent = cls(pz_env.observation_space(name), pz_env.action_space(name), seed=agent_seed, **cfg.agent_kwargs)
+    agent, engine_env = cfg.make(agent_seed)
     returns, lengths = run(agent, engine_env, cfg.episodes, seed=env_seed)
     return {"returns": returns, "lengths": lengths, "seconds": time.perf_counter() - t0}
 
@@ -254,6 +260,16 @@ class ResultsStore:
         }
         atomic_write(stem + ".json", json.dumps(record, indent=1, sort_keys=True).encode())
 
+    def returns(self, config, seeds, base_seed=0):
+        """The returns of ``config``'s finished runs for ``seeds``, stacked: shape (len(seeds), episodes)."""
+        rows = []
+        for s in seeds:
+            if not self.has(config, s, base_seed):
+                raise ValueError(f"run {config.label!r} seed {s} is not finished in {self.folder}")
+            with np.load(self._stem(config, s, base_seed) + ".npz", allow_pickle=False) as z:
+                rows.append(z["returns"])
+        return np.stack(rows) if rows else np.zeros((0, config.episodes))
+
     def records(self):
         """Every finished run: a list of ``(record dict, returns array)``, sorted by label and seed."""
         out = []
@@ -306,6 +322,21 @@ def _check_labels(store, configs):
             )
 
 
+def _first_of_each_kind(todo):
+    """The runs reordered so that the first run of each (agent, env) comes first.
+
+    Runs of one agent class on one env share a compiled loop: with this order the workers compile
+    different loops at the start instead of the same one each, and later runs load the loops from
+    numba's cache. The results do not depend on the order.
+    """
+    first, rest, seen = [], [], set()
+    for c, s in todo:
+        kind = (c.agent, c.env)
+        (rest if kind in seen else first).append((c, s))
+        seen.add(kind)
+    return first + rest
+
+
 def run_experiment(configs, seeds, folder, executor=None, base_seed=0, progress=True):
     """Run every (configuration, seed) not yet in the store at ``folder``; returns the store.
 
@@ -325,7 +356,7 @@ def run_experiment(configs, seeds, folder, executor=None, base_seed=0, progress=
     store = ResultsStore(folder)
     store.remove_stale_temporaries()
     _check_labels(store, configs)
-    todo = [(c, s) for c in configs for s in seeds if not store.has(c, s, base_seed)]
+    todo = _first_of_each_kind([(c, s) for c in configs for s in seeds if not store.has(c, s, base_seed)])
     bar = tqdm(total=len(todo), desc="runs", disable=not progress)
     if executor == "serial":
         for c, s in todo:

@@ -1,68 +1,66 @@
 """Reproduction of the boat experiment of Section 4.1 (Figure 2) on the compiled engine.
 
-:data:`FIGURE2` lists the eight configurations of Figure 2; :func:`run_boat` runs each over seeds
-(in parallel processes), :func:`write_outputs` writes the raw returns (npz), the Markdown table and
-the two-panel figure (PNG).
+:func:`figure2_configs` lists the eight configurations of Figure 2 as :class:`~smc_marl.experiments.Config`;
+:func:`run_boat` runs them over seeds with :func:`~smc_marl.experiments.run_experiment` (in parallel
+processes, into a resumable store), :func:`write_outputs` writes the raw returns (npz), the Markdown
+table and the two-panel figure (PNG).
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
+import tempfile
 import time
-from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import agents as _agents
 from .analysis import block_means, bootstrap_mean_ci, summarise
 from .agents.smc import DEFAULTS, PAPER
-from .experiments import seeds_for
+from .experiments import Config, run_experiment
 
-__all__ = ["AgentConfig", "FIGURE2", "FIGURE2_IMPROVED", "figure2_configs", "run_seeds", "run_boat", "write_outputs", "run_seed", "start_point_returns"]
+__all__ = [
+    "FIGURE2", "FIGURE2_IMPROVED", "PANELS", "VARIANTS", "figure2_configs", "run_boat", "write_outputs",
+    "load_returns", "start_point_returns",
+]  # fmt: skip
+
+VARIANTS = ("paper", "improved")
+
+#: The panel of Figure 2 each configuration is drawn in ("left", "right" or "both").
+PANELS = {
+    "SMC 5 samples": "both",
+    "SMC 10 samples": "both",
+    "SARSA tile coding (2 x 2.25 deg)": "right",
+    "Continuous QL 40 actions": "right",
+}
 
 
-@dataclass(frozen=True)
-class AgentConfig:
-    """One curve of Figure 2: an agent class and its keyword arguments (Table 2 defaults otherwise)."""
-
-    label: str
-    agent: str
-    kwargs: dict = field(default_factory=dict)
-    panel: str = "left"
-
-    def make(self, observation_space, action_space, seed):
-        cls = getattr(_agents, self.agent)
-        return cls(observation_space, action_space, seed=seed, **self.kwargs)
-
-
-def figure2_configs(variant="paper"):
+def figure2_configs(variant="paper", trials=20000):
     """The eight configurations of Figure 2 (left: SARSA and SMC; right: SMC, tile coding, continuous QL).
 
     ``variant="paper"``: Table 2 and :data:`smc_marl.agents.smc.PAPER` (the figure as the paper
     specifies it). ``"improved"``: SMC-learning with the library's defaults
     (:data:`smc_marl.agents.smc.DEFAULTS`), and every baseline with the one improvement that is not
     specific to SMC, step sizes per visit of the state-action pair (``step_size="visit"``); the rest
-    is Table 2 for every algorithm.
+    is Table 2 for every algorithm. ``trials``: each run's budget (the configurations' ``episodes``).
     """
     if variant not in VARIANTS:
         raise ValueError(f"variant must be one of {list(VARIANTS)}, got {variant!r}")
     smc = dict(PAPER) if variant == "paper" else dict(DEFAULTS)
     base = {} if variant == "paper" else {"step_size": "visit"}
-    return (
-        AgentConfig("SARSA 5 actions", "DiscreteSarsa", dict(base, n_actions=5)),
-        AgentConfig("SARSA 10 actions", "DiscreteSarsa", dict(base, n_actions=10)),
-        AgentConfig("SARSA 20 actions", "DiscreteSarsa", dict(base, n_actions=20)),
-        AgentConfig("SARSA 40 actions", "DiscreteSarsa", dict(base, n_actions=40)),
-        AgentConfig("SMC 5 samples", "SMCLearner", dict(smc, n_samples=5), "both"),
-        AgentConfig("SMC 10 samples", "SMCLearner", dict(smc, n_samples=10), "both"),
-        AgentConfig("SARSA tile coding (2 x 2.25 deg)", "TileCodingSarsa", dict(base), "right"),
-        AgentConfig("Continuous QL 40 actions", "ContinuousQLearning", dict(base, n_actions=40), "right"),
+    curves = (
+        ("SARSA 5 actions", "DiscreteSarsa", dict(base, n_actions=5)),
+        ("SARSA 10 actions", "DiscreteSarsa", dict(base, n_actions=10)),
+        ("SARSA 20 actions", "DiscreteSarsa", dict(base, n_actions=20)),
+        ("SARSA 40 actions", "DiscreteSarsa", dict(base, n_actions=40)),
+        ("SMC 5 samples", "SMCLearner", dict(smc, n_samples=5)),
+        ("SMC 10 samples", "SMCLearner", dict(smc, n_samples=10)),
+        ("SARSA tile coding (2 x 2.25 deg)", "TileCodingSarsa", dict(base)),
+        ("Continuous QL 40 actions", "ContinuousQLearning", dict(base, n_actions=40)),
     )
+    return tuple(Config(agent, kwargs, "boat_v0", {}, trials, label) for label, agent, kwargs in curves)
 
-
-VARIANTS = ("paper", "improved")
 
 #: Figure 2 as the paper specifies it.
 FIGURE2 = figure2_configs("paper")
@@ -70,59 +68,31 @@ FIGURE2 = figure2_configs("paper")
 FIGURE2_IMPROVED = figure2_configs("improved")
 
 
-def run_seed(config, index, trials, base_seed=0, env_kwargs=None, agent_overrides=None):
-    """One learning run of ``config`` on the boat in the compiled engine; returns per-trial returns."""
-    from envs import boat_v0
+def run_boat(seeds=20, trials=None, base_seed=0, workers=None, progress=True, configs=FIGURE2, folder=None):
+    """Run the configurations of Figure 2 over ``seeds`` runs; returns ``({label: returns (seeds, trials)}, seconds)``.
 
-    from .engine import run
-
-    env_kwargs = dict(env_kwargs or {})
-    env = boat_v0.engine_env(**env_kwargs)
-    spaces = boat_v0.parallel_env(**env_kwargs)
-    agent_seed, env_seed = seeds_for(base_seed, index)
-    kwargs = dict(config.kwargs, **(agent_overrides or {}))
-    agent = AgentConfig(config.label, config.agent, kwargs).make(
-        spaces.observation_space("boat_0"), spaces.action_space("boat_0"), agent_seed
-    )
-    returns, _ = run(agent, env, trials, seed=env_seed)
-    return returns
-
-
-def _job(args):
-    return run_seed(*args)
-
-
-def run_seeds(configs, seeds, trials, base_seed=0, env_kwargs=None, agent_overrides=None, workers=None, progress=True):
-    """Run every configuration over ``seeds`` runs; returns ``{label: array (seeds, trials)}``.
-
-    Runs are spread over ``workers`` processes (default: all cores). The result does not depend on
-    the number of workers: each run's seeds come from :func:`seeds_for`.
+    ``trials`` overrides the configurations' budgets. The runs go into the
+    :class:`~smc_marl.experiments.ResultsStore` at ``folder`` (a temporary one if None; an existing
+    folder resumes), over ``workers`` processes (default: all cores; 1: this process). The result
+    does not depend on the number of workers.
     """
-    from tqdm.auto import tqdm
+    import dataclasses
+    from concurrent.futures import ProcessPoolExecutor
 
-    jobs = [(c, k, trials, base_seed, env_kwargs, agent_overrides) for c in configs for k in range(seeds)]
+    from .experiments import _die_with_parent
+
+    if trials is not None:
+        configs = tuple(dataclasses.replace(c, episodes=trials) for c in configs)
     workers = workers or os.cpu_count() or 1
-    out = {c.label: np.zeros((seeds, trials)) for c in configs}
-    bar = tqdm(total=len(jobs), desc="runs", disable=not progress)
-    if workers == 1:
-        results = map(_job, jobs)
-        for job, r in zip(jobs, results):
-            out[job[0].label][job[1]] = r
-            bar.update()
-    else:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            for job, r in zip(jobs, pool.map(_job, jobs)):
-                out[job[0].label][job[1]] = r
-                bar.update()
-    bar.close()
-    return out
-
-
-def run_boat(seeds=20, trials=20000, base_seed=0, env_kwargs=None, agent_overrides=None, workers=None, progress=True, configs=FIGURE2):
-    """All eight configurations of Figure 2; returns ``({label: returns}, seconds)``."""
     t0 = time.perf_counter()
-    res = run_seeds(configs, seeds, trials, base_seed, env_kwargs, agent_overrides, workers, progress)
-    return res, time.perf_counter() - t0
+    with tempfile.TemporaryDirectory() if folder is None else contextlib.nullcontext(folder) as where:
+        if workers == 1:
+            store = run_experiment(configs, seeds, where, executor="serial", base_seed=base_seed, progress=progress)
+        else:
+            with ProcessPoolExecutor(max_workers=workers, initializer=_die_with_parent) as pool:
+                store = run_experiment(configs, seeds, where, executor=pool, base_seed=base_seed, progress=progress)
+        results = {c.label: store.returns(c, range(seeds), base_seed) for c in configs}
+    return results, time.perf_counter() - t0
 
 
 def default_window(trials):
@@ -154,18 +124,16 @@ def table(results, window, n_resamples=1000):
     return "\n".join(lines) + "\n", summaries
 
 
-def plot(results, window, path, title=None, configs=FIGURE2):
+def plot(results, window, path, title=None):
     """The two panels of Figure 2: mean return per trial with a 95% bootstrap band over seeds."""
     from matplotlib.figure import Figure  # off-screen, the caller's backend untouched
 
     fig = Figure(figsize=(13, 4.8), constrained_layout=True)
     axes = fig.subplots(1, 2, sharey=True)
-    by_label = {c.label: c for c in configs}
     colors = {label: f"C{k}" for k, label in enumerate(results)}
     for ax, panel in zip(axes, ("left", "right")):
         for label, r in results.items():
-            cfg = by_label.get(label)
-            if cfg is not None and cfg.panel not in (panel, "both"):
+            if PANELS.get(label, "left") not in (panel, "both"):
                 continue
             x, sm = block_means(r, window)
             mean, lo, hi = bootstrap_mean_ci(sm.T, n_resamples=500)

@@ -141,14 +141,32 @@ def test_tables_fixed_by_the_hyperparameters_must_match_them(tmp_path, cls, key)
         cls.load(tmp_path / "ck")
 
 
-@pytest.mark.parametrize("seed", [float("nan"), 1.5, "x", True])
-def test_checkpoint_seed_must_be_an_integer(tmp_path, seed):
+@pytest.mark.parametrize(
+    "seed",
+    [float("nan"), 1.5, "x", True, -1, {"entropy": 1}, {"entropy": -1, "spawn_key": [], "pool_size": 4,
+     "n_children_spawned": 0}, {"entropy": [1], "spawn_key": [0], "pool_size": 2, "n_children_spawned": 0}],
+)
+def test_checkpoint_seed_must_be_an_integer_or_seed_sequence(tmp_path, seed):
     _, js = _saved(tmp_path)
     r = json.loads(open(js).read())
     r["seed"] = seed
     open(js, "w").write(json.dumps(r))
-    with pytest.raises(CheckpointError, match="seed must be an integer"):
+    with pytest.raises(CheckpointError, match="seed must be a non-negative integer, null or a SeedSequence"):
         SMCLearner.load(tmp_path / "ck")
+
+
+def test_checkpoint_keeps_a_seed_sequence(tmp_path):
+    # the sweeps seed agents with SeedSequences (smc_marl.experiments.seeds_for); a checkpoint keeps them
+    from smc_marl.experiments import seeds_for
+
+    env = boat_v0.parallel_env()
+    ss, _ = seeds_for(3, 7)
+    a = SMCLearner(env.observation_space("boat_0"), env.action_space("boat_0"), seed=ss)
+    a.save(tmp_path / "ck")
+    b = SMCLearner.load(tmp_path / "ck")
+    assert isinstance(b.seed, np.random.SeedSequence)
+    assert (b.seed.entropy, b.seed.spawn_key, b.seed.pool_size) == (ss.entropy, ss.spawn_key, ss.pool_size)
+    assert b.seed.generate_state(4).tolist() == ss.generate_state(4).tolist()
 
 
 # ------------------------------------------------------------------ 7. the engine checks the spaces

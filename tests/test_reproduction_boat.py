@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 from smc_marl.analysis import block_means, bootstrap_mean_ci, final_performance
-from smc_marl.reproduction import FIGURE2, FIGURE2_IMPROVED, run_seeds
+from smc_marl.reproduction import FIGURE2, FIGURE2_IMPROVED, run_boat
 
 SEEDS = 10
 TRIALS = 100_000
@@ -28,7 +28,7 @@ IMPROVED_TRIALS = 50_000
 @pytest.fixture(scope="module")
 def runs():
     configs = [c for c in FIGURE2 if c.agent != "ContinuousQLearning"]
-    return run_seeds(configs, SEEDS, TRIALS, base_seed=0, progress=False)
+    return run_boat(SEEDS, TRIALS, base_seed=0, progress=False, configs=configs)[0]
 
 
 def _ci_of_difference(a, b):
@@ -86,7 +86,7 @@ def test_smc_improves_on_its_first_trials(runs):
 @pytest.fixture(scope="module")
 def improved():
     configs = [c for c in FIGURE2_IMPROVED if c.agent != "ContinuousQLearning"]
-    return run_seeds(configs, SEEDS, IMPROVED_TRIALS, base_seed=0, progress=False)
+    return run_boat(SEEDS, IMPROVED_TRIALS, base_seed=0, progress=False, configs=configs)[0]
 
 
 @pytest.mark.parametrize(

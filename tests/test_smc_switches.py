@@ -382,9 +382,9 @@ def test_figure2_variants():
     assert paper.keys() == improved.keys()
     for label, c in improved.items():
         if c.agent == "SMCLearner":
-            assert {k: c.kwargs[k] for k in DEFAULTS} == DEFAULTS
-            assert {k: paper[label].kwargs[k] for k in PAPER} == PAPER
+            assert {k: c.agent_kwargs[k] for k in DEFAULTS} == DEFAULTS
+            assert {k: paper[label].agent_kwargs[k] for k in PAPER} == PAPER
         else:
-            assert c.kwargs["step_size"] == "visit" and "step_size" not in paper[label].kwargs
+            assert c.agent_kwargs["step_size"] == "visit" and "step_size" not in paper[label].agent_kwargs
     with pytest.raises(ValueError, match="variant"):
         figure2_configs("best")
