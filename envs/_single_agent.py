@@ -5,7 +5,7 @@ PettingZoo ``ParallelEnv`` with one agent and as a Gymnasium ``Env``. Both class
 drive one *simulator* object of that module (``_BoatSim``, ``_MiniGolfSim``, ``_PendulumSim``), which
 holds the state and does the checking, the numerics (through the module's njit kernels) and the
 rendering. This module holds what the wrappers share: :class:`SingleAgentParallelEnv`,
-:class:`SingleAgentGymEnv` and :func:`register_once`.
+:class:`SingleAgentGymEnv` (the module tail, ``env`` and ``register``, is :mod:`envs._tail`'s).
 
 A simulator has
 
@@ -29,6 +29,7 @@ from gymnasium.utils import seeding
 from pettingzoo import ParallelEnv
 
 from envs._checks import check_options
+from envs._tail import register_once  # noqa: F401  (re-exported: it used to live here)
 
 
 class SingleAgentParallelEnv(ParallelEnv):
@@ -201,9 +202,3 @@ class SingleAgentGymEnv(gymnasium.Env):
     def render(self):
         """As the ParallelEnv's ``render``."""
         return self._sim.render()
-
-
-def register_once(env_id: str, entry_point: str) -> None:
-    """``gymnasium.register(id=env_id, entry_point=entry_point)`` unless ``env_id`` is registered already."""
-    if env_id not in gymnasium.registry:
-        gymnasium.register(id=env_id, entry_point=entry_point)

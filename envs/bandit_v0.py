@@ -45,12 +45,12 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 from numba import njit
-from pettingzoo.utils import parallel_to_aec
 
 from envs.engine_protocol import EngineEnv
 from envs._checks import check_action
 
-from envs._single_agent import SingleAgentGymEnv, SingleAgentParallelEnv, register_once
+from envs._single_agent import SingleAgentGymEnv, SingleAgentParallelEnv
+from envs._tail import aec_env_fn, gymnasium_register_fn
 from envs.minigolf_v0 import counter_uniform, key_of_uniform  # the counter-based generator of the noise
 
 __all__ = [
@@ -622,17 +622,7 @@ def parallel_env(render_mode: str | None = None, **params) -> BanditParallelEnv:
     return BanditParallelEnv(render_mode=render_mode, **params)
 
 
-def env(render_mode: str | None = None, **params):
-    """The AEC version of :func:`parallel_env` (``pettingzoo.utils.parallel_to_aec``)."""
-    return parallel_to_aec(parallel_env(render_mode=render_mode, **params))
-
-
+env = aec_env_fn(parallel_env)
 BANDIT_ENV_ID = "smc_marl/Bandit-v0"
-
-
-def register() -> None:
-    """Register :class:`BanditEnv` with Gymnasium as ``"smc_marl/Bandit-v0"`` (once)."""
-    register_once(BANDIT_ENV_ID, "envs.bandit_v0:BanditEnv")
-
-
-register()
+register = gymnasium_register_fn(BANDIT_ENV_ID, "envs.bandit_v0:BanditEnv")
+register()  # importing :mod:`envs` (or this module) registers the Gymnasium env

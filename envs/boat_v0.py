@@ -31,12 +31,12 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 from numba import njit
-from pettingzoo.utils import parallel_to_aec
 
 from envs.engine_protocol import EngineEnv
 from envs._checks import check_action, check_flag, check_int, check_real, interval_index
 
-from envs._single_agent import SingleAgentGymEnv, SingleAgentParallelEnv, register_once
+from envs._single_agent import SingleAgentGymEnv, SingleAgentParallelEnv
+from envs._tail import aec_env_fn, gymnasium_register_fn
 
 __all__ = [
     "RIVER_SIZE",
@@ -656,10 +656,29 @@ def boat_start_y(u, start_points):
 _RENDER_MODES = ["rgb_array"]
 
 
-def draw_river(ax, params, start_points):
-    """Draw the river, the current ``E(x)``, the right-bank zones, the quay and the start points on ``ax``.
+_COLOURS = ("#1f3b73", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#17becf")
 
-    Used by the ``rgb_array`` render and by :func:`smc_marl.plotting.boat_trajectories`.
+
+def draw_river(ax, params, start_points=None, trajectories=None, labels=None, title=None):
+    """Draw the river, the current ``E(x)``, the right-bank zones, the quay, the start points and boat paths on ``ax``.
+
+    The one picture of the river: the ``rgb_array`` renders of this module and of
+    :mod:`envs.multi_boat_v0`, :func:`smc_marl.plotting.boat_trajectories` and the self-play
+    examples draw it. The zones, the quay and the start points carry legend labels for a legend the
+    caller places; with ``labels`` the paths get a legend of their own in the lower left corner.
+
+    Parameters
+    ----------
+    ax : matplotlib Axes
+    params : ndarray of float64
+        From :func:`make_boat_params`.
+    start_points : array_like, optional
+        Drawn on the left bank.
+    trajectories : sequence of array_like of shape (m, 2), optional
+        One path ``(x, y)`` per boat, each in its own colour, ending in a dot.
+    labels : sequence of str, optional
+        One legend label per trajectory.
+    title : str, optional
     """
     from matplotlib.patches import Rectangle
 
@@ -686,8 +705,23 @@ def draw_river(ax, params, start_points):
             zorder=4, label="$Z_s$")
     ax.plot([RIVER_SIZE + 4.0], [qy], marker="s", color="k", ms=7, zorder=5, label="quay")
     # Start points on the left bank.
-    ax.plot(np.zeros_like(start_points), start_points, "o", color="#8c564b", ms=4, zorder=5,
-            label="starts")
+    if start_points is not None:
+        sp = np.asarray(start_points)
+        ax.plot(np.zeros_like(sp), sp, "o", color="#8c564b", ms=4, zorder=5, label="starts")
+    # Boat paths.
+    paths = []
+    for k, tr in enumerate(trajectories or []):
+        tr = np.asarray(tr, dtype=np.float64)
+        if tr.size == 0:
+            continue
+        c = _COLOURS[k % len(_COLOURS)]
+        label = None if labels is None else labels[k]
+        paths += ax.plot(tr[:, 0], tr[:, 1], "-", color=c, lw=1.3, zorder=6, label=label)
+        ax.plot([tr[-1, 0]], [tr[-1, 1]], marker="o", color=c, ms=4, zorder=7)
+    if labels is not None and paths:
+        ax.legend(handles=paths, loc="lower left", fontsize=6, frameon=False)
+    if title:
+        ax.set_title(title, fontsize=9)
 
 
 class _BoatSim:
@@ -928,21 +962,10 @@ def parallel_env(render_mode: str | None = None, **params) -> BoatParallelEnv:
     return BoatParallelEnv(render_mode=render_mode, **params)
 
 
-def env(render_mode: str | None = None, **params):
-    """The AEC version of :func:`parallel_env` (``pettingzoo.utils.parallel_to_aec``)."""
-    return parallel_to_aec(parallel_env(render_mode=render_mode, **params))
-
-
+env = aec_env_fn(parallel_env)
 BOAT_ENV_ID = "smc_marl/Boat-v0"
-
-
-def register() -> None:
-    """Register :class:`BoatEnv` with Gymnasium as ``"smc_marl/Boat-v0"`` (once; later calls do nothing)."""
-    register_once(BOAT_ENV_ID, "envs.boat_v0:BoatEnv")
-
-
-# Importing :mod:`envs` (or this module) registers the Gymnasium environment.
-register()
+register = gymnasium_register_fn(BOAT_ENV_ID, "envs.boat_v0:BoatEnv")
+register()  # importing :mod:`envs` (or this module) registers the Gymnasium env
 
 
 # --------------------------------------------------------------------------------------------------

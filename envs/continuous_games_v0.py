@@ -44,7 +44,7 @@ from pettingzoo import ParallelEnv
 
 from envs.engine_protocol import MultiEngineEnv
 from envs._checks import check_action, check_options
-from pettingzoo.utils import parallel_to_aec
+from envs._tail import aec_env_fn
 
 __all__ = [
     "GAME_NAMES",
@@ -1038,9 +1038,7 @@ def parallel_env(game="matcher_mismatcher", max_cycles=25, reward_scale=None, re
     )
 
 
-def env(game="matcher_mismatcher", max_cycles=25, reward_scale=None, render_mode=None, **game_params):
-    """The AEC version of :func:`parallel_env` (``pettingzoo.utils.parallel_to_aec``)."""
-    return parallel_to_aec(parallel_env(game, max_cycles, reward_scale, render_mode, **game_params))
+env = aec_env_fn(parallel_env)
 
 
 # --------------------------------------------------------------------------------------------------

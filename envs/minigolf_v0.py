@@ -37,12 +37,12 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 from numba import njit
-from pettingzoo.utils import parallel_to_aec
 
 from envs.engine_protocol import EngineEnv
 from envs._checks import check_action, check_int, check_real
 
-from envs._single_agent import SingleAgentGymEnv, SingleAgentParallelEnv, register_once
+from envs._single_agent import SingleAgentGymEnv, SingleAgentParallelEnv
+from envs._tail import aec_env_fn, gymnasium_register_fn
 
 __all__ = [
     "DEFAULT_PARAMS",
@@ -824,17 +824,7 @@ def parallel_env(render_mode: str | None = None, **params) -> MiniGolfParallelEn
     return MiniGolfParallelEnv(render_mode=render_mode, **params)
 
 
-def env(render_mode: str | None = None, **params):
-    """The AEC version of :func:`parallel_env` (``pettingzoo.utils.parallel_to_aec``)."""
-    return parallel_to_aec(parallel_env(render_mode=render_mode, **params))
-
-
+env = aec_env_fn(parallel_env)
 MINIGOLF_ENV_ID = "smc_marl/MiniGolf-v0"
-
-
-def register() -> None:
-    """Register :class:`MiniGolfEnv` with Gymnasium as ``"smc_marl/MiniGolf-v0"`` (once)."""
-    register_once(MINIGOLF_ENV_ID, "envs.minigolf_v0:MiniGolfEnv")
-
-
-register()
+register = gymnasium_register_fn(MINIGOLF_ENV_ID, "envs.minigolf_v0:MiniGolfEnv")
+register()  # importing :mod:`envs` (or this module) registers the Gymnasium env

@@ -29,15 +29,15 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.utils import seeding
 from numba import njit
+from numba.core.cpu import CPUTargetOptions
 from pettingzoo import ParallelEnv
 
 from envs.engine_protocol import MultiEngineEnv
 from envs._checks import check_action, check_options
-from pettingzoo.utils import parallel_to_aec
+from envs._tail import aec_env_fn
 
 from envs.boat_v0 import (
     P_DECIDE_ON_CELL,
-    P_FC,
     P_FAILURE_REWARD,
     P_MAX_STEPS,
     P_QUAY_Y,
@@ -51,11 +51,11 @@ from envs.boat_v0 import (
     STATE_SIZE,
     U_MAX,
     boat_cell,
-    boat_current,
     boat_reset,
     boat_reward,
     boat_start_y,
     boat_substep,
+    draw_river,
     make_boat_params,
     make_start_points,
 )
@@ -204,24 +204,143 @@ def _quay_busy(quay, t, inter):
     return inter[M_DOCK_TIME] > 0.0 and t <= quay[Q_BUSY_UNTIL]
 
 
-@njit(cache=True)
+# The four parts of a sub-step of :func:`multi_boat_decision_step`, in its order. Each reads and
+# writes the caller's arrays and allocates nothing; ``ended[k]`` (int64) marks the boats that end in
+# this sub-step, ``events``/``rewards`` say how and with what reward. They are inlined into the step
+# (numba's ``inline="always"``), and the step is compiled without numba's runtime (``_nrt=False``,
+# where numba has the switch): with reference counting every array handed to a part costs two atomic
+# operations per sub-step, which made the split step half as fast as the one-piece function it
+# replaced. Without the runtime numba refuses to compile any allocation, so the step stays
+# allocation-free by construction (the compiled engine runs it without the runtime anyway).
+_NO_RUNTIME = {"_nrt": False} if hasattr(CPUTargetOptions, "_nrt") else {}
+
+
+@njit(cache=True, inline="always")
+def _move_live_boats(states, live, U, params, t):
+    """1. Every live boat makes one :func:`envs.boat_v0.boat_substep`; returns the clock (``t`` if none is live)."""
+    for k in range(states.shape[0]):
+        if live[k]:
+            boat_substep(states[k], U[k], params)
+            t = states[k, S_T]
+    return t
+
+
+@njit(cache=True, inline="always")
+def _record_positions(row, states, live):
+    """Every boat's ``(x, y)`` into ``row`` (shape ``(n, 2)``), NaN for the boats not live."""
+    for k in range(states.shape[0]):
+        if live[k]:
+            row[k, 0] = states[k, S_X]
+            row[k, 1] = states[k, S_Y]
+        else:
+            row[k, 0] = np.nan
+            row[k, 1] = np.nan
+
+
+@njit(cache=True, inline="always")
+def _single_boat_ends_and_quay(states, live, params, inter, quay, t, rewards, events, ended):
+    """2. The single boat's ends (:func:`envs.boat_v0.boat_reward`), then the quay: who docks, who is turned away.
+
+    Returns whether some boat ended.
+    """
+    n = states.shape[0]
+    half_v = 0.5 * params[P_ZV_WIDTH]
+    any_end = False
+    dock = -1
+    dock_d = np.inf
+    for k in range(n):
+        if not live[k]:
+            continue
+        r, term = boat_reward(states[k, S_X], states[k, S_Y], params)
+        if not term:
+            continue
+        any_end = True
+        ended[k] = 1
+        rewards[k] = r
+        d = abs(states[k, S_Y] - params[P_QUAY_Y])
+        if states[k, S_X] >= RIVER_SIZE and d <= half_v:
+            events[k] = EVENT_DOCKED
+            if d < dock_d:
+                dock = k
+                dock_d = d
+        else:
+            events[k] = EVENT_FAILURE
+    if inter[M_DOCK_TIME] > 0.0:
+        busy = _quay_busy(quay, t, inter)
+        for k in range(n):
+            if ended[k] and events[k] == EVENT_DOCKED and (busy or k != dock):
+                events[k] = EVENT_TURNED_AWAY
+                rewards[k] = inter[M_BUSY_REWARD]
+        if dock >= 0 and not busy:
+            quay[Q_BUSY_UNTIL] = t + inter[M_DOCK_TIME]
+            quay[Q_DOCKED_BY] = dock
+    return any_end
+
+
+@njit(cache=True, inline="always")
+def _collisions(states, live, inter, rewards, events, ended):
+    """3. Every two boats still sailing (or colliding) closer than ``collision_radius`` collide.
+
+    Returns whether any did.
+    """
+    n = states.shape[0]
+    radius = inter[M_COLLISION_RADIUS]
+    any_end = False
+    if radius > 0.0:
+        r2 = radius * radius
+        for j in range(n):
+            if not live[j] or (ended[j] and events[j] != EVENT_COLLISION):
+                continue
+            for k in range(j + 1, n):
+                if not live[k] or (ended[k] and events[k] != EVENT_COLLISION):
+                    continue
+                dx = states[j, S_X] - states[k, S_X]
+                dy = states[j, S_Y] - states[k, S_Y]
+                if dx * dx + dy * dy < r2:
+                    for b in (j, k):
+                        ended[b] = 1
+                        events[b] = EVENT_COLLISION
+                        rewards[b] = inter[M_COLLISION_REWARD]
+                    any_end = True
+    return any_end
+
+
+@njit(cache=True, inline="always")
+def _time_limits(states, live, params, rewards, events, ended):
+    """4. A boat still sailing whose ``t`` reached ``max_steps`` is truncated (``timeout_reward``).
+
+    Returns whether any was.
+    """
+    any_end = False
+    for k in range(states.shape[0]):
+        if live[k] and not ended[k] and states[k, S_T] >= params[P_MAX_STEPS]:
+            ended[k] = 1
+            events[k] = EVENT_TIMEOUT
+            rewards[k] = params[P_TIMEOUT_REWARD]
+            any_end = True
+    return any_end
+
+
+@njit(cache=True, **_NO_RUNTIME)
 def multi_boat_decision_step(states, live, U, params, inter, quay, rewards, events, trace, work):
     """One decision of every live boat: all sail on with their directions until the next decision.
 
     Each sub-step, in this order:
 
-    1. every live boat makes one :func:`envs.boat_v0.boat_substep` with its ``U``;
-    2. every live boat's :func:`envs.boat_v0.boat_reward` is read. A boat that reaches the quay
-       (the right bank with ``|y - quay_y| <= zv_width / 2``, the zones ``Z_s`` and ``Z_v``) *docks*
-       and is paid Eq. 7's reward, unless the quay is occupied: then it is turned away
-       (``busy_reward``). Docking occupies the quay from that sub-step ``t_d`` through
-       ``t_d + dock_time``. Of several boats reaching the free quay in the same sub-step the one
-       nearest ``quay_y`` docks (ties: the lower index), the others are turned away. With
-       ``dock_time = 0`` the quay is never occupied. Any other end of the single boat (the rest of
-       the right bank, ``y = 0`` or ``200``) is its failure, as for the single boat;
+    1. every live boat makes one :func:`envs.boat_v0.boat_substep` with its ``U``
+       (:func:`_move_live_boats`);
+    2. every live boat's :func:`envs.boat_v0.boat_reward` is read (:func:`_single_boat_ends_and_quay`).
+       A boat that reaches the quay (the right bank with ``|y - quay_y| <= zv_width / 2``, the
+       zones ``Z_s`` and ``Z_v``) *docks* and is paid Eq. 7's reward, unless the quay is occupied:
+       then it is turned away (``busy_reward``). Docking occupies the quay from that sub-step
+       ``t_d`` through ``t_d + dock_time``. Of several boats reaching the free quay in the same
+       sub-step the one nearest ``quay_y`` docks (ties: the lower index), the others are turned
+       away. With ``dock_time = 0`` the quay is never occupied. Any other end of the single boat
+       (the rest of the right bank, ``y = 0`` or ``200``) is its failure, as for the single boat;
     3. every two boats still sailing whose bows are closer than ``collision_radius`` collide: both
-       are paid ``collision_reward`` and end;
-    4. a boat still sailing whose ``t`` reached ``max_steps`` is truncated (``timeout_reward``).
+       are paid ``collision_reward`` and end (:func:`_collisions`);
+    4. a boat still sailing whose ``t`` reached ``max_steps`` is truncated (``timeout_reward``;
+       :func:`_time_limits`).
 
     The decision ends after the sub-step in which some boat ended, or some live boat's grid cell
     changed (:func:`envs.boat_v0.boat_cell`), or the quay's occupancy changed; with
@@ -268,84 +387,22 @@ def multi_boat_decision_step(states, live, U, params, inter, quay, rewards, even
     for k in range(n):
         rewards[k] = 0.0
         events[k] = EVENT_SAILING
+        ended[k] = 0
         if live[k]:
             cells0[k] = boat_cell(states[k], params)
             t = states[k, S_T]
     busy0 = _quay_busy(quay, t, inter)
-    half_v = 0.5 * params[P_ZV_WIDTH]
-    radius = inter[M_COLLISION_RADIUS]
-    for k in range(n):
-        ended[k] = 0
     n_sub = 0
     while True:
-        # 1. every live boat moves
-        for k in range(n):
-            if live[k]:
-                boat_substep(states[k], U[k], params)
-                t = states[k, S_T]
+        t = _move_live_boats(states, live, U, params, t)  # 1.
         if trace is not None and n_sub < trace.shape[0]:
-            for k in range(n):
-                if live[k]:
-                    trace[n_sub, k, 0] = states[k, S_X]
-                    trace[n_sub, k, 1] = states[k, S_Y]
-                else:
-                    trace[n_sub, k, 0] = np.nan
-                    trace[n_sub, k, 1] = np.nan
+            _record_positions(trace[n_sub], states, live)
         n_sub += 1
-        # 2. the single boat's ends; the quay
-        any_end = False
-        dock = -1
-        dock_d = np.inf
-        for k in range(n):
-            if not live[k]:
-                continue
-            r, term = boat_reward(states[k, S_X], states[k, S_Y], params)
-            if not term:
-                continue
+        any_end = _single_boat_ends_and_quay(states, live, params, inter, quay, t, rewards, events, ended)  # 2.
+        if _collisions(states, live, inter, rewards, events, ended):  # 3.
             any_end = True
-            ended[k] = 1
-            rewards[k] = r
-            d = abs(states[k, S_Y] - params[P_QUAY_Y])
-            if states[k, S_X] >= RIVER_SIZE and d <= half_v:
-                events[k] = EVENT_DOCKED
-                if d < dock_d:
-                    dock = k
-                    dock_d = d
-            else:
-                events[k] = EVENT_FAILURE
-        if inter[M_DOCK_TIME] > 0.0:
-            busy = _quay_busy(quay, t, inter)
-            for k in range(n):
-                if ended[k] and events[k] == EVENT_DOCKED and (busy or k != dock):
-                    events[k] = EVENT_TURNED_AWAY
-                    rewards[k] = inter[M_BUSY_REWARD]
-            if dock >= 0 and not busy:
-                quay[Q_BUSY_UNTIL] = t + inter[M_DOCK_TIME]
-                quay[Q_DOCKED_BY] = dock
-        # 3. collisions among the boats still sailing
-        if radius > 0.0:
-            r2 = radius * radius
-            for j in range(n):
-                if not live[j] or (ended[j] and events[j] != EVENT_COLLISION):
-                    continue
-                for k in range(j + 1, n):
-                    if not live[k] or (ended[k] and events[k] != EVENT_COLLISION):
-                        continue
-                    dx = states[j, S_X] - states[k, S_X]
-                    dy = states[j, S_Y] - states[k, S_Y]
-                    if dx * dx + dy * dy < r2:
-                        for b in (j, k):
-                            ended[b] = 1
-                            events[b] = EVENT_COLLISION
-                            rewards[b] = inter[M_COLLISION_REWARD]
-                        any_end = True
-        # 4. time limit
-        for k in range(n):
-            if live[k] and not ended[k] and states[k, S_T] >= params[P_MAX_STEPS]:
-                ended[k] = 1
-                events[k] = EVENT_TIMEOUT
-                rewards[k] = params[P_TIMEOUT_REWARD]
-                any_end = True
+        if _time_limits(states, live, params, rewards, events, ended):  # 4.
+            any_end = True
         if any_end:
             for k in range(n):
                 if ended[k]:
@@ -359,61 +416,7 @@ def multi_boat_decision_step(states, live, U, params, inter, quay, rewards, even
             if live[k] and boat_cell(states[k], params) != cells0[k]:
                 return n_sub
 
-
 _RENDER_MODES = ["rgb_array"]
-_COLOURS = ("#1f3b73", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#17becf")
-
-
-def draw_river(ax, params, start_points=None, trajectories=None, labels=None, title=None):
-    """Draw the river, the current, the bank zones, the start points and boat trajectories on ``ax``.
-
-    Parameters
-    ----------
-    ax : matplotlib Axes
-    params : ndarray of float64
-        From :func:`envs.boat_v0.make_boat_params`.
-    start_points : array_like, optional
-    trajectories : sequence of array_like of shape (m, 2), optional
-        One path per boat.
-    labels : sequence of str, optional
-        One legend label per trajectory.
-    title : str, optional
-    """
-    from matplotlib.patches import Rectangle
-
-    ax.set_xlim(-8.0, RIVER_SIZE + 8.0)
-    ax.set_ylim(-5.0, RIVER_SIZE + 5.0)
-    ax.set_aspect("equal")
-    ax.set_xlabel("x")
-    ax.set_ylabel("y")
-    ax.add_patch(Rectangle((0.0, 0.0), RIVER_SIZE, RIVER_SIZE, color="#cfe8ff", zorder=0))
-    xs = np.linspace(10.0, RIVER_SIZE - 10.0, 10)
-    ys = np.linspace(25.0, RIVER_SIZE - 25.0, 4)
-    gx, gy = np.meshgrid(xs, ys)
-    drift = np.array([boat_current(float(x), params) for x in xs])
-    scale = 15.0 / max(float(params[P_FC]), 1e-12)
-    ax.quiver(gx, gy, np.zeros_like(gx), -np.broadcast_to(drift * scale, gx.shape), angles="xy", scale_units="xy",
-              scale=1.0, color="#6b8fb3", width=0.004, zorder=1)
-    qy, hv = params[P_QUAY_Y], 0.5 * params[P_ZV_WIDTH]
-    ax.plot([RIVER_SIZE, RIVER_SIZE], [0.0, RIVER_SIZE], color="#d62728", lw=4, zorder=2)
-    ax.plot([RIVER_SIZE, RIVER_SIZE], [max(qy - hv, 0.0), min(qy + hv, RIVER_SIZE)], color="#ff9f1c", lw=6, zorder=3)
-    ax.plot([RIVER_SIZE + 4.0], [qy], marker="s", color="k", ms=6, zorder=5)
-    if start_points is not None:
-        sp = np.asarray(start_points)
-        ax.plot(np.zeros_like(sp), sp, "o", color="#8c564b", ms=3, zorder=5)
-    for k, tr in enumerate(trajectories or []):
-        tr = np.asarray(tr, dtype=np.float64)
-        if tr.size == 0:
-            continue
-        c = _COLOURS[k % len(_COLOURS)]
-        ax.plot(tr[:, 0], tr[:, 1], "-", color=c, lw=1.3, zorder=6, label=None if labels is None else labels[k])
-        ax.plot([tr[-1, 0]], [tr[-1, 1]], marker="o", color=c, ms=4, zorder=7)
-    if labels is not None and trajectories:
-        ax.legend(loc="lower left", fontsize=6, frameon=False)
-    if title:
-        ax.set_title(title, fontsize=9)
-
-
 class MultiBoatParallelEnv(ParallelEnv):
     r"""Several boats crossing one river to one quay, as a PettingZoo ``ParallelEnv``.
 
@@ -755,9 +758,7 @@ def parallel_env(n_boats=2, render_mode=None, **kwargs) -> MultiBoatParallelEnv:
     return MultiBoatParallelEnv(n_boats=n_boats, render_mode=render_mode, **kwargs)
 
 
-def env(n_boats=2, render_mode=None, **kwargs):
-    """The AEC version of :func:`parallel_env` (``pettingzoo.utils.parallel_to_aec``)."""
-    return parallel_to_aec(parallel_env(n_boats=n_boats, render_mode=render_mode, **kwargs))
+env = aec_env_fn(parallel_env)
 
 
 # --------------------------------------------------------------------------------------------------

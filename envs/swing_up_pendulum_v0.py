@@ -38,12 +38,12 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 from numba import njit
-from pettingzoo.utils import parallel_to_aec
 
 from envs.engine_protocol import EngineEnv
 from envs._checks import check_action, check_flag, check_int, check_real
 
-from envs._single_agent import SingleAgentGymEnv, SingleAgentParallelEnv, register_once
+from envs._single_agent import SingleAgentGymEnv, SingleAgentParallelEnv
+from envs._tail import aec_env_fn, gymnasium_register_fn
 
 __all__ = [
     "DEFAULT_PARAMS",
@@ -693,17 +693,7 @@ def parallel_env(render_mode: str | None = None, **params) -> SwingUpPendulumPar
     return SwingUpPendulumParallelEnv(render_mode=render_mode, **params)
 
 
-def env(render_mode: str | None = None, **params):
-    """The AEC version of :func:`parallel_env` (``pettingzoo.utils.parallel_to_aec``)."""
-    return parallel_to_aec(parallel_env(render_mode=render_mode, **params))
-
-
+env = aec_env_fn(parallel_env)
 PENDULUM_ENV_ID = "smc_marl/SwingUpPendulum-v0"
-
-
-def register() -> None:
-    """Register :class:`SwingUpPendulumEnv` with Gymnasium as ``"smc_marl/SwingUpPendulum-v0"`` (once)."""
-    register_once(PENDULUM_ENV_ID, "envs.swing_up_pendulum_v0:SwingUpPendulumEnv")
-
-
-register()
+register = gymnasium_register_fn(PENDULUM_ENV_ID, "envs.swing_up_pendulum_v0:SwingUpPendulumEnv")
+register()  # importing :mod:`envs` (or this module) registers the Gymnasium env

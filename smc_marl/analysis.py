@@ -1,7 +1,10 @@
 """Statistics over seeds for learning curves: smoothing, bootstrap bands, final performance, convergence.
 
 The confidence intervals are percentile bootstraps over seeds (``scipy.stats.bootstrap``), with the
-resampling drawn from a seeded generator so that a table is reproducible.
+resampling drawn from a seeded generator so that a table is reproducible: one function,
+:func:`bootstrap_ci`, for every statistic (the mean of :func:`bootstrap_mean_ci`, the IQM of
+:func:`smc_marl.plotting.iqm_ci`). Only the convergence time of :func:`summarise` resamples seeds by
+hand (its statistic is a trial count that can be NaN, not a vectorised reduction).
 """
 
 from __future__ import annotations
@@ -10,7 +13,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["block_means", "bootstrap_mean_ci", "final_performance", "convergence_trial", "summarise"]
+__all__ = [
+    "block_means", "bootstrap_ci", "bootstrap_mean_ci", "iqm", "final_performance", "convergence_trial", "summarise",
+]
 
 
 def _as_runs(returns):
@@ -47,8 +52,67 @@ def block_means(returns, window):
     return x, sm
 
 
+def iqm(x, axis=-1):
+    """Interquartile mean along ``axis`` (``scipy.stats.trim_mean`` with 25% cut at each end)."""
+    from scipy.stats import trim_mean
+
+    return trim_mean(x, 0.25, axis=axis)
+
+
+#: the statistics :func:`bootstrap_ci` takes by name: each ``f(x, axis)``, vectorised over ``axis``
+STATISTICS = {"mean": np.mean, "iqm": iqm}
+
+
+def bootstrap_ci(samples, statistic="mean", confidence=0.95, n_resamples=2000, seed=0):
+    """A statistic over the last axis and its percentile-bootstrap confidence interval.
+
+    The one bootstrap of the library (:func:`bootstrap_mean_ci`, :func:`smc_marl.plotting.iqm_ci`):
+    ``scipy.stats.bootstrap`` with ``method="percentile"`` and the resamples drawn from
+    ``numpy.random.default_rng(seed)``, so that a table or a band is reproducible. Degenerate cases
+    need no resampling: with fewer than two runs, or where the runs of a row are all equal, the
+    interval is the point itself.
+
+    Parameters
+    ----------
+    samples : array_like, shape (..., seeds)
+        The last axis holds independent runs.
+    statistic : {"mean", "iqm"} or callable
+        A name of :data:`STATISTICS`, or a function ``f(x, axis)`` vectorised over ``axis``.
+    confidence : float, default 0.95
+    n_resamples : int, default 2000
+    seed : int, default 0
+
+    Returns
+    -------
+    point, low, high : ndarray, shape (...)
+    """
+    stat = STATISTICS[statistic] if isinstance(statistic, str) else statistic
+    x = np.asarray(samples, dtype=np.float64)
+    point = stat(x, axis=-1)
+    if x.shape[-1] < 2:
+        return point, point.copy(), point.copy()
+    constant = np.ptp(x, axis=-1) == 0
+    if np.all(constant):
+        return point, point.copy(), point.copy()
+    from scipy.stats import bootstrap
+
+    res = bootstrap(
+        (x,),
+        stat,
+        axis=-1,
+        vectorized=True,
+        confidence_level=confidence,
+        n_resamples=n_resamples,
+        method="percentile",
+        rng=np.random.default_rng(seed),
+    )
+    low = np.where(constant, point, res.confidence_interval.low)
+    high = np.where(constant, point, res.confidence_interval.high)
+    return point, low, high
+
+
 def bootstrap_mean_ci(samples, confidence=0.95, n_resamples=2000, seed=0):
-    """Mean over the last axis and its percentile-bootstrap confidence interval.
+    """Mean over the last axis and its percentile-bootstrap confidence interval (:func:`bootstrap_ci`).
 
     Parameters
     ----------
@@ -59,26 +123,7 @@ def bootstrap_mean_ci(samples, confidence=0.95, n_resamples=2000, seed=0):
     -------
     mean, low, high : ndarray, shape (...)
     """
-    from scipy.stats import bootstrap
-
-    x = np.asarray(samples, dtype=np.float64)
-    mean = x.mean(axis=-1)
-    if x.shape[-1] < 2:
-        return mean, mean.copy(), mean.copy()
-    spread = np.ptp(x, axis=-1)
-    res = bootstrap(
-        (x,),
-        np.mean,
-        axis=-1,
-        vectorized=True,
-        confidence_level=confidence,
-        n_resamples=n_resamples,
-        method="percentile",
-        rng=np.random.default_rng(seed),
-    )
-    low = np.where(spread == 0, mean, res.confidence_interval.low)
-    high = np.where(spread == 0, mean, res.confidence_interval.high)
-    return mean, low, high
+    return bootstrap_ci(samples, "mean", confidence, n_resamples, seed)
 
 
 def final_performance(returns, fraction=0.1):

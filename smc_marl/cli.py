@@ -1,8 +1,9 @@
 """The ``smc-marl`` command line.
 
 ``smc-marl reproduce boat`` (the README's main job), ``smc-marl train`` (a sweep into a results
-folder), ``smc-marl plot`` (a results folder to PNG figures), ``smc-marl list``. Every subcommand
-has ``--help``; bad arguments print one line ``smc-marl: error: ...`` and exit with status 2.
+folder), ``smc-marl plot`` (a folder of ``train`` or of ``reproduce`` to PNG figures),
+``smc-marl list``. Every subcommand has ``--help``; bad arguments print one line
+``smc-marl: error: ...`` and exit with status 2.
 """
 
 from __future__ import annotations
@@ -92,8 +93,9 @@ def _parser():
     tr.add_argument("--quiet", action="store_true", help="no progress bar")
 
     pl = sub.add_parser("plot", help="draw the learning curves of a results folder",
-                        description="Read a results folder written by 'smc-marl train' and write learning_curves.png.")
-    pl.add_argument("folder", help="results folder")
+                        description="Read a results folder written by 'smc-marl train' or 'smc-marl reproduce' "
+                        "and write learning_curves.png (IQM over runs, 95%% bootstrap bands).")
+    pl.add_argument("folder", help="results folder (of 'smc-marl train', or of 'smc-marl reproduce': its returns.npz)")
     pl.add_argument("--out", default=None, help="folder for the PNG (default: the results folder)")
     pl.add_argument("--window", type=_positive_int, default=None, help="smoothing window in episodes (default 1%%)")
     pl.add_argument("--quiet", action="store_true", help="print nothing")
@@ -157,15 +159,48 @@ def _check_config(cfg):
     cfg.make(0)
 
 
-def _plot(args):
+#: The file that makes a folder one written by ``smc-marl reproduce`` (beside figure2.png, table.md, meta.json).
+REPRODUCE_RETURNS = "returns.npz"
+
+
+def _folder_runs(folder):
+    """``{label: returns (runs, episodes)}`` of a folder of ``smc-marl train`` or of ``smc-marl reproduce``.
+
+    A ``reproduce`` folder is recognised by its ``returns.npz``; any other folder is read as a
+    :class:`~smc_marl.experiments.ResultsStore` of ``train``.
+    """
+    import zipfile
+
     from .experiments import ResultsStore
+    from .reproduction import load_returns
+
+    if not os.path.isdir(folder):
+        raise ValueError(f"no results folder at {folder}")
+    path = os.path.join(folder, REPRODUCE_RETURNS)
+    if os.path.isfile(path):
+        try:
+            runs = load_returns(path)
+        except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile):
+            raise ValueError(
+                f"{path} is not the returns.npz of 'smc-marl reproduce' (unreadable, or no labels and "
+                f"returns_<k> arrays)"
+            ) from None
+        if runs:
+            return runs
+    else:
+        runs = ResultsStore(folder).returns_by_label()
+        if runs:
+            return runs
+    raise ValueError(
+        f"{folder} holds no runs to plot: expected a results folder of 'smc-marl train' (finished runs, "
+        f"<config>-seed<N>.npz with its .json) or of 'smc-marl reproduce' (returns.npz)"
+    )
+
+
+def _plot(args):
     from .plotting import learning_curves
 
-    if not os.path.isdir(args.folder):
-        raise ValueError(f"no results folder at {args.folder}")
-    runs = ResultsStore(args.folder).returns_by_label()
-    if not runs:
-        raise ValueError(f"{args.folder} holds no finished runs")
+    runs = _folder_runs(args.folder)
     out = args.out or args.folder
     os.makedirs(out, exist_ok=True)
     path = learning_curves(runs, os.path.join(out, "learning_curves.png"), window=args.window)

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .analysis import block_means
+from .analysis import block_means, bootstrap_ci, iqm
 
 __all__ = ["iqm", "iqm_ci", "learning_curves", "particle_evolution", "ParticleRecorder", "boat_trajectories"]
 
@@ -22,26 +22,12 @@ def _figure(figsize):
     return Figure(figsize=figsize, constrained_layout=True)
 
 
-def iqm(x, axis=-1):
-    """Interquartile mean along ``axis`` (``scipy.stats.trim_mean`` with 25% cut at each end)."""
-    from scipy.stats import trim_mean
-
-    return trim_mean(x, 0.25, axis=axis)
-
-
 def iqm_ci(samples, confidence=0.95, n_resamples=1000, seed=0):
-    """IQM over the last axis and its percentile-bootstrap CI: ``(point, low, high)``."""
-    from scipy.stats import bootstrap
+    """IQM over the last axis and its percentile-bootstrap CI: ``(point, low, high)``.
 
-    x = np.asarray(samples, dtype=np.float64)
-    point = iqm(x, axis=-1)
-    if x.shape[-1] < 2 or np.all(np.ptp(x, axis=-1) == 0):
-        return point, point.copy(), point.copy()
-    res = bootstrap((x,), iqm, axis=-1, vectorized=True, confidence_level=confidence, n_resamples=n_resamples,
-                    method="percentile", rng=np.random.default_rng(seed))
-    low = np.where(np.ptp(x, axis=-1) == 0, point, res.confidence_interval.low)
-    high = np.where(np.ptp(x, axis=-1) == 0, point, res.confidence_interval.high)
-    return point, low, high
+    :func:`smc_marl.analysis.bootstrap_ci` with the IQM (:func:`smc_marl.analysis.iqm`).
+    """
+    return bootstrap_ci(samples, "iqm", confidence, n_resamples, seed)
 
 
 def learning_curves(returns_by_label, path, window=None, title=None, n_resamples=1000):

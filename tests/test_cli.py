@@ -33,6 +33,21 @@ def test_reproduce_boat_tiny(tmp_path):
     assert sorted(os.listdir(tmp_path)) == ["figure2.png", "meta.json", "returns.npz", "table.md"]
     table = (tmp_path / "table.md").read_text()
     assert table.count("\n") == 10 and "SMC 10 samples" in table
+    # `smc-marl plot` reads a reproduce folder too (its returns.npz), into the folder by default
+    p = _run("plot", str(tmp_path))
+    assert p.stdout.strip() == f"wrote {tmp_path / 'learning_curves.png'}"
+    assert (tmp_path / "learning_curves.png").stat().st_size > 0
+
+
+def test_plot_a_folder_of_neither_kind(tmp_path):
+    (tmp_path / "notes.txt").write_text("not a run")
+    p = _run("plot", str(tmp_path), check=False)
+    lines = p.stderr.strip().splitlines()
+    assert p.returncode == 2 and len(lines) == 1 and lines[0].startswith(f"smc-marl: error: {tmp_path} holds no runs")
+    assert "'smc-marl train'" in lines[0] and "'smc-marl reproduce' (returns.npz)" in lines[0]
+    (tmp_path / "returns.npz").write_bytes(b"not a zip")
+    p = _run("plot", str(tmp_path), check=False)
+    assert p.returncode == 2 and f"{tmp_path / 'returns.npz'} is not the returns.npz of 'smc-marl reproduce'" in p.stderr
 
 
 def test_train_then_plot(tmp_path):
