@@ -27,11 +27,13 @@ child value from the neighbouring samples      :func:`interpolated_value`
 Boltzmann density over the samples' cells      :func:`cell_widths`, :func:`cell_bounds`, :func:`cell_boltzmann_weights`
 =============================================  ==========================================
 
-The functions are compiled with ``inline="always"``: numba copies their code into the compiled
-function that calls them (an agent's step function, or another kernel), so that one step of an
-agent is one compiled function. A call would cost more than these small functions do: for a callee
-that may raise, numba also updates the reference count of every array involved (an atomic operation
-each way). Called from Python they are ordinary compiled functions; the arithmetic is the same.
+The kernels of every decision (TD error, Boltzmann weights and draw, the weight update, N_eff)
+are compiled with ``inline="always"``: numba copies their code into the compiled function that calls
+them, so that one step of an agent is one compiled function with no calls (a call that passes
+arrays and may raise also costs atomic reference-count updates). The larger kernels of tempering,
+the cell-measured weights and resampling, which do O(N) work or more per call, are ordinary calls:
+numba's inlining copies and re-types a callee's code at every call site, and inlining these made the
+SMC agent's engine loop take twice as long to compile (53 against 27 CPU s on a 2-core machine).
 """
 
 from __future__ import annotations
@@ -262,7 +264,7 @@ def select_by_weight(cum_weights, u):
     return lo
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def systematic_resample(cum_weights, u, parents):
     """Systematic resampling (Arulampalam et al. 2002, the paper's ref. [1]) in O(N).
 
@@ -291,7 +293,7 @@ def systematic_resample(cum_weights, u, parents):
     return parents
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def uniform_kernel_bounds(samples, low, high, left, right):
     """Eq. 6: the support ``[left_i, right_i]`` of each sample's uniform kernel, inside the bounds.
 
@@ -331,13 +333,13 @@ def uniform_kernel_bounds(samples, low, high, left, right):
     return left, right
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def kernel_move(left, right, u):
     """Eq. 5 with the uniform kernel: a new action drawn uniformly on ``[left, right]`` with ``u``."""
     return left + u * (right - left)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def sort_samples(actions, values, weights, counts):
     """Sort a state's samples by action, carrying their values, weights and visit counts (in place).
 
@@ -363,7 +365,7 @@ def sort_samples(actions, values, weights, counts):
         counts[j + 1] = c
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _tempered_sums(d, b, out):
     """``e_i = exp(b d_i)`` into ``out``; returns ``(sum e, sum d e, sum e^2, sum d e^2)``."""
     s0 = 0.0
@@ -381,7 +383,7 @@ def _tempered_sums(d, b, out):
     return s0, s1, s2, s3
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def ess_tempered_weights(q, target, b0, d, out):
     """Boltzmann weights whose effective sample size (Eq. 3) is ``target``: adaptive tempering.
 
@@ -484,7 +486,7 @@ def ess_tempered_weights(q, target, b0, d, out):
     return b
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def widen_kernels(samples, low, high, width, left, right):
     """A minimum width for the kernels of Eq. 6, in place (the regularised particle filter's jitter).
 
@@ -525,7 +527,7 @@ def widen_kernels(samples, low, high, width, left, right):
     return left, right
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def interpolated_value(actions, values, x):
     """The value at action ``x`` interpolated linearly between the two samples around it.
 
@@ -566,7 +568,7 @@ def interpolated_value(actions, values, x):
     return values[j] + t * (values[j + 1] - values[j])
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def cell_widths(samples, low, high, out):
     """The width of each sample's cell: from the midpoint with its left neighbour to the one with its right.
 
@@ -594,7 +596,7 @@ def cell_widths(samples, low, high, out):
     return out
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def cell_bounds(samples, low, high, left, right):
     """The cells of :func:`cell_widths` as absolute bounds ``[left_i, right_i]`` (they tile ``[low, high]``)."""
     n = samples.shape[0]
@@ -607,7 +609,7 @@ def cell_bounds(samples, low, high, left, right):
     return left, right
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def cell_boltzmann_weights(samples, q, tau, low, high, out):
     """Weights ``w_i = |C_i| exp(q_i / tau) / Z``: the Boltzmann density over the samples' cells.
 

@@ -6,6 +6,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ._notice import CompileNotice
+
 __all__ = ["History", "train", "evaluate", "train_gym"]
 
 
@@ -45,23 +47,31 @@ def _run(env, agents, episodes, seed, learn, progress, desc, callback=None):
     names = list(env.possible_agents)
     returns = {name: np.zeros(episodes) for name in names}
     lengths = np.zeros(episodes, dtype=np.int64)
-    for ep in tqdm(range(episodes), desc=desc, disable=not progress, leave=False):
-        obs, _ = env.reset(seed=seed if ep == 0 else None)
-        steps = 0
-        while env.agents:
-            live = list(env.agents)
-            actions = {name: agents[name].act(obs[name], greedy=not learn) for name in live}
-            next_obs, rewards, terms, truncs, _ = env.step(actions)
-            for name in live:
-                r = float(rewards[name])
-                returns[name][ep] += r
-                if learn:
-                    agents[name].learn(r, next_obs.get(name), bool(terms[name]), bool(truncs[name]))
-            obs = next_obs
-            steps += 1
-        lengths[ep] = steps
-        if callback is not None:
-            callback(ep, agents)
+    # a line on stderr if the first episode waits for numba to compile the agents' and env's functions
+    notice = CompileNotice(f"the functions of {', '.join(sorted({type(a).__name__ for a in agents.values()}))}")
+    try:
+        notice.start()
+        for ep in tqdm(range(episodes), desc=desc, disable=not progress, leave=False):
+            if ep == 1:
+                notice.stop()
+            obs, _ = env.reset(seed=seed if ep == 0 else None)
+            steps = 0
+            while env.agents:
+                live = list(env.agents)
+                actions = {name: agents[name].act(obs[name], greedy=not learn) for name in live}
+                next_obs, rewards, terms, truncs, _ = env.step(actions)
+                for name in live:
+                    r = float(rewards[name])
+                    returns[name][ep] += r
+                    if learn:
+                        agents[name].learn(r, next_obs.get(name), bool(terms[name]), bool(truncs[name]))
+                obs = next_obs
+                steps += 1
+            lengths[ep] = steps
+            if callback is not None:
+                callback(ep, agents)
+    finally:
+        notice.stop()
     return History(returns=returns, lengths=lengths)
 
 
@@ -101,28 +111,32 @@ def evaluate(env, agents, episodes, seed=None, *, progress=False):
     return _run(env, agents, episodes, seed, False, progress, "evaluate")
 
 
+class _OneAgent:
+    """A single-agent Gymnasium env seen as a parallel env of one agent, ``"agent"`` (for :func:`_run`)."""
+
+    possible_agents = ("agent",)
+
+    def __init__(self, env):
+        self.env = env
+        self.agents = []
+
+    def reset(self, seed=None):
+        obs, info = self.env.reset(seed=seed)
+        self.agents = ["agent"]
+        return {"agent": obs}, {"agent": info}
+
+    def step(self, actions):
+        obs, r, terminated, truncated, info = self.env.step(actions["agent"])
+        if terminated or truncated:
+            self.agents = []
+        return {"agent": obs}, {"agent": r}, {"agent": terminated}, {"agent": truncated}, {"agent": info}
+
+
 def train_gym(env, agent, episodes, seed=None, *, learn=True, progress=False):
     """Train (or, with ``learn=False``, evaluate) one agent on a single-agent Gymnasium env.
 
-    The same protocol as :func:`train` (first ``reset`` seeded, the agent's own generator), for
+    The same loop as :func:`train` (first ``reset`` seeded, the agent's own generator), for
     envs such as ``gymnasium.make("smc_marl/Boat-v0")``. Returns a :class:`History` whose
     ``returns`` has the one key ``"agent"``.
     """
-    from tqdm.auto import tqdm
-
-    if isinstance(episodes, bool) or not isinstance(episodes, (int, np.integer)) or episodes < 0:
-        raise ValueError(f"episodes must be an integer >= 0, got {episodes!r}")
-    returns = np.zeros(episodes)
-    lengths = np.zeros(episodes, dtype=np.int64)
-    for ep in tqdm(range(episodes), desc="train", disable=not progress, leave=False):
-        obs, _ = env.reset(seed=seed if ep == 0 else None)
-        done = False
-        while not done:
-            action = agent.act(obs, greedy=not learn)
-            obs, r, terminated, truncated, _ = env.step(action)
-            returns[ep] += r
-            lengths[ep] += 1
-            if learn:
-                agent.learn(r, obs, terminated, truncated)
-            done = terminated or truncated
-    return History(returns={"agent": returns}, lengths=lengths)
+    return _run(_OneAgent(env), {"agent": agent}, episodes, seed, bool(learn), progress, "train" if learn else "evaluate")

@@ -1,0 +1,79 @@
+"""The engine's compiled loops: fast copies that call only fast copies, loops cached on disk."""
+
+import json
+import subprocess
+import sys
+import textwrap
+
+import numba
+import pytest
+
+from smc_marl import engine
+from smc_marl.experiments import Config, _first_of_each_kind
+
+
+def _dispatchers_called(d):
+    py = d.py_func
+    for name in engine._code_names(py.__code__):
+        g = py.__globals__.get(name)
+        if isinstance(g, numba.core.dispatcher.Dispatcher):
+            yield name, g
+
+
+@pytest.mark.parametrize("agent", ["SMCLearner", "DiscreteSarsa", "TileCodingSarsa", "ContinuousQLearning"])
+def test_fast_copies_call_only_fast_copies(agent):
+    # numba compiles a callee that sets no _nrt / error_model with its caller's, and caches that
+    # build under the callee's own name, where the shared path (which counts references) would
+    # load it: every compiled function a fast copy calls must be a fast copy itself
+    a, env = Config(agent, {}, "boat_v0", {}, 1).make(0)
+    functions = engine._agent_functions(a) + (env.reset, env.step, env.observe)
+    seen, todo = set(), [engine._fast_copy(f) for f in functions]
+    while todo:
+        d = todo.pop()
+        if d in seen:
+            continue
+        seen.add(d)
+        assert "__fast" in d.py_func.__name__, d
+        assert d.targetoptions.get("_nrt") is False and d.targetoptions.get("error_model") == "numpy"
+        todo.extend(g for _, g in _dispatchers_called(d))
+    assert len(seen) > len(functions)  # the callees were reached
+
+
+def test_scripts_functions_are_not_cached_by_name():
+    # another process's __main__ is another program: its functions get the in-memory build
+    f = numba.njit(lambda x: x)
+    f.py_func.__module__ = "__main__"
+    assert engine._reference(f) is None
+
+
+def test_first_run_of_each_agent_class_comes_first():
+    c = [Config("DiscreteSarsa", {"n_actions": n}, label=f"s{n}") for n in (5, 10)] + [Config("SMCLearner")]
+    todo = [(x, s) for x in c for s in range(3)]
+    order = _first_of_each_kind(todo)
+    assert sorted((x.label, s) for x, s in order) == sorted((x.label, s) for x, s in todo)
+    assert [x.agent for x, _ in order[:2]] == ["DiscreteSarsa", "SMCLearner"]
+
+
+_CHILD = textwrap.dedent(
+    """
+    import json
+    from envs import bandit_v0
+    from smc_marl import DiscreteSarsa
+    from smc_marl import engine
+    e = bandit_v0.parallel_env()
+    a = DiscreteSarsa(e.observation_space("agent_0"), e.action_space("agent_0"), n_actions=5, seed=0)
+    r, _ = engine.run(a, bandit_v0.engine_env(), 50, seed=1)
+    (loop,) = [v for k, v in engine._LOOPS.items()]
+    print(json.dumps({"hits": sum(loop.stats.cache_hits.values()), "sum": float(r.sum())}))
+    """
+)
+
+
+def test_a_second_process_loads_the_loop_from_the_cache():
+    out = []
+    for _ in range(2):
+        p = subprocess.run([sys.executable, "-c", _CHILD], capture_output=True, text=True, timeout=600)
+        assert p.returncode == 0, p.stderr
+        out.append(json.loads(p.stdout.strip().splitlines()[-1]))
+    assert out[1]["hits"] >= 1, out  # loaded, not compiled
+    assert out[0]["sum"] == out[1]["sum"]
