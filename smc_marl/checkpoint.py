@@ -1,10 +1,18 @@
 """Checkpoints of agents in plain formats: an ``.npz`` of arrays plus a ``.json`` of everything else.
 
-``agent.save(path)`` writes ``<path>.npz`` (the tables, the trial counter, the spaces' bounds) and
-``<path>.json`` (class, hyperparameters, spaces, the generator's state, the pending action, the
-library version), each atomically (a temporary file, then ``os.replace``). ``Class.load(path)``
-reads them with ``numpy.load(..., allow_pickle=False)`` and ``json``: nothing is unpickled, nothing
-runs. A loaded agent continues exactly as the saved one would have, random draws included.
+``agent.save(path)`` writes ``<path>.npz`` (the tables, the trial counter, the hyperparameters as
+the compiled functions read them, the spaces' bounds) and ``<path>.json`` (class, constructor
+keywords, spaces, the generator's state, the step in progress, the library version), each
+atomically (a temporary file, then ``os.replace``). ``Class.load(path)`` reads them with
+``numpy.load(..., allow_pickle=False)`` and ``json``: nothing is unpickled, nothing runs. A loaded
+agent continues exactly as the saved one would have, random draws included.
+
+Everything is read and written through the agent's public protocol (:mod:`smc_marl.protocols`):
+the arrays are named after the fields of its records, ``table_<field>`` for ``agent.tables``
+(``table_actions``, ``table_weights``, ...) and ``hyperparameter_<field>`` for
+``agent.hyperparameters`` (0-d float64 arrays, a switch as 0 or 1, compared on loading with the
+record that the saved keywords give), and the step in progress is ``agent.episode_state``
+(``current``, ``pending``).
 """
 
 from __future__ import annotations
@@ -18,10 +26,12 @@ import zipfile
 import numpy as np
 
 from ._io import atomic_write
+from .protocols import EpisodeState
 
 __all__ = ["save_agent", "load_agent", "CheckpointError"]
 
-FORMAT = "smc-marl-agent/1"
+#: The record's format: 2 names the arrays after the records' fields (1, of earlier versions, numbered them).
+FORMAT = "smc-marl-agent/2"
 
 
 class CheckpointError(ValueError):
@@ -118,9 +128,10 @@ def save_agent(agent, path):
     from . import __version__
 
     npz_path, json_path = _paths(path)
-    arrays = {f"table_{k}": t for k, t in enumerate(agent._tables)}
+    tables, hp, state = agent.tables, agent.hyperparameters, agent.episode_state
+    arrays = {f"table_{name}": t for name, t in zip(tables._fields, tables)}
     arrays["counters"] = agent.counters
-    arrays["hp"] = agent._hp
+    arrays.update({f"hyperparameter_{name}": np.asarray(v, dtype=np.float64) for name, v in zip(hp._fields, hp)})
     record = {
         "format": FORMAT,
         "class": type(agent).__name__,
@@ -130,9 +141,9 @@ def save_agent(agent, path):
         "observation_space": _space_to_json(agent.observation_space, "observation_space", arrays),
         "action_space": _space_to_json(agent.action_space, "action_space", arrays),
         "rng": agent.rng.bit_generator.state,
-        "current": None if agent._current is None else [int(x) for x in agent._current],
-        "pending": None if agent._pending is None else [int(x) for x in agent._pending],
-        "n_tables": len(agent._tables),
+        "current": None if state.current is None else [int(x) for x in state.current],
+        "pending": None if state.pending is None else [int(x) for x in state.pending],
+        "tables": list(tables._fields),
     }
     buf = io.BytesIO()
     np.savez(buf, **arrays)
@@ -155,6 +166,11 @@ def load_agent(cls, path):
         raise CheckpointError(f"{json_path} is not a valid checkpoint record: nested too deeply") from None
     except OSError as exc:  # a directory, no permission, ...
         raise CheckpointError(f"cannot read the checkpoint record {json_path}: {exc.strerror or exc}") from None
+    if isinstance(record, dict) and record.get("format") == "smc-marl-agent/1":
+        raise CheckpointError(
+            f"{json_path} is a smc-marl-agent/1 record of an earlier version (tables by position); "
+            f"this version reads {FORMAT}"
+        )
     if not isinstance(record, dict) or record.get("format") != FORMAT:
         raise CheckpointError(f"{json_path} is not a {FORMAT} record")
     if record.get("class") != cls.__name__:
@@ -176,12 +192,12 @@ def load_agent(cls, path):
         raise CheckpointError(f"checkpoint lacks {exc}") from None
     except (TypeError, ValueError, OverflowError, MemoryError, AttributeError) as exc:
         raise CheckpointError(f"checkpoint does not describe a valid {cls.__name__}: {exc}") from None
-    n = len(agent._tables)
-    if record.get("n_tables") != n:
-        raise CheckpointError(f"checkpoint has {record.get('n_tables')} tables, a {cls.__name__} has {n}")
-    fresh = [t.copy() for t in agent._tables]
-    hp = agent._hp.copy()  # what the record's hyperparameters give
-    for name, target in [(f"table_{k}", t) for k, t in enumerate(agent._tables)] + [("counters", agent.counters), ("hp", agent._hp)]:
+    tables, hp = agent.tables, agent.hyperparameters  # hp: what the record's keywords give
+    names = list(tables._fields)
+    if record.get("tables") != names:
+        raise CheckpointError(f"checkpoint has the tables {record.get('tables')!r}, a {cls.__name__} has {names}")
+    fresh = {name: getattr(tables, name).copy() for name in agent.constant_tables}
+    for name, target in [(f"table_{n}", t) for n, t in zip(names, tables)] + [("counters", agent.counters)]:
         if name not in arrays:
             raise CheckpointError(f"{npz_path} lacks the array {name!r}")
         a = arrays[name]
@@ -192,14 +208,23 @@ def load_agent(cls, path):
         if a.dtype.kind == "f" and not np.all(np.isfinite(a)):
             raise CheckpointError(f"{npz_path}: {name!r} holds NaN or infinite values")
         target[...] = a
-    if not np.array_equal(arrays["hp"], hp):
-        raise CheckpointError(f"{npz_path}: hyperparameter array disagrees with the record")
+    for field, value in zip(hp._fields, hp):
+        name, expected = f"hyperparameter_{field}", np.asarray(value, dtype=np.float64)
+        if name not in arrays:
+            raise CheckpointError(f"{npz_path} lacks the array {name!r}")
+        a = arrays[name]
+        if a.shape != () or a.dtype != expected.dtype:
+            raise CheckpointError(
+                f"{npz_path}: {name!r} has shape {a.shape} and dtype {a.dtype}, expected a {expected.dtype} number"
+            )
+        if not np.array_equal(a, expected):
+            raise CheckpointError(f"{npz_path}: {name!r} is {a.item()!r}, the record's keywords give {value!r}")
     # tables derived from the hyperparameters (action grids, tile indices that compiled code
     # follows) must be exactly what the hyperparameters give; the learned ones must be in range
-    for k in agent._constant_tables:
-        if not np.array_equal(agent._tables[k], fresh[k]):
-            raise CheckpointError(f"{npz_path}: 'table_{k}' is fixed by the hyperparameters and does not match them")
-    problems = agent._table_problems()
+    for name in agent.constant_tables:
+        if not np.array_equal(getattr(tables, name), fresh[name]):
+            raise CheckpointError(f"{npz_path}: 'table_{name}' is fixed by the hyperparameters and does not match them")
+    problems = agent.table_problems()
     if problems:
         raise CheckpointError(f"{npz_path}: " + "; ".join(problems))
     seed = _seed_from_json(record.get("seed"))
@@ -210,23 +235,9 @@ def load_agent(cls, path):
     agent.seed = seed
     if agent.counters[0] < 0:
         raise CheckpointError(f"{npz_path}: the trial counter is {int(agent.counters[0])}, it must be >= 0")
-    # the compiled functions index the tables with these: range-check them before numba sees them
-    n_choices = agent.n_choices
-    for key in ("current", "pending"):
-        v = record.get(key)
-        if v is not None:
-            if (
-                not isinstance(v, list)
-                or len(v) != 2
-                or not all(isinstance(x, int) and not isinstance(x, bool) for x in v)
-            ):
-                raise CheckpointError(f"checkpoint's {key} must be a pair of integers [state, action index], got {v!r}")
-            s, i = v
-            if not (0 <= s < agent.n_states):
-                raise CheckpointError(f"checkpoint's {key} state {s} outside [0, {agent.n_states})")
-            if not (0 <= i < n_choices):
-                raise CheckpointError(f"checkpoint's {key} action index {i} outside [0, {n_choices})")
-            setattr(agent, f"_{key}", (s, i))
-        else:
-            setattr(agent, f"_{key}", None)
+    # the compiled functions index the tables with these: the assignment range-checks them
+    try:
+        agent.episode_state = EpisodeState(current=record.get("current"), pending=record.get("pending"))
+    except ValueError as exc:
+        raise CheckpointError(f"checkpoint's {exc}") from None
     return agent

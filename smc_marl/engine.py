@@ -10,7 +10,9 @@ check that both give the same returns and the same final tables for the same see
 An env offers itself to the engine as an :class:`~envs.engine_protocol.EngineEnv` (one agent) or a
 :class:`~envs.engine_protocol.MultiEngineEnv` (several): compiled functions over the env's state
 and parameters, with named fields (defined in :mod:`envs.engine_protocol`, beside the envs, so that
-they depend on nothing of this library; re-exported here).
+they depend on nothing of this library; re-exported here). An agent offers its compiled functions,
+its tables and hyperparameters records, its counters, generator and discretizer, all public names
+documented in :mod:`smc_marl.protocols`.
 """
 
 from __future__ import annotations
@@ -27,9 +29,11 @@ import warnings
 import numpy as np
 from gymnasium.utils import seeding
 import numba
+import numba.core.caching
 from numba import njit
 
 from envs.engine_protocol import EngineEnv, MultiEngineEnv  # the records envs offer themselves as
+from ._notice import CompileNotice
 from .discretization import grid_index
 
 __all__ = ["EngineEnv", "MultiEngineEnv", "run", "run_multi"]
@@ -117,24 +121,53 @@ def _episodes(
 _FAST_COPIES = {}
 
 
-def _fast_copy(f):
-    """``f`` (a ``numba.njit`` function) compiled again from its source with ``_FAST_FLAGS``.
+def _code_names(code):
+    """The global names ``code`` and the code nested in it (comprehensions, inner functions) refer to."""
+    names = set(code.co_names)
+    for const in code.co_consts:
+        if isinstance(const, types.CodeType):
+            names |= _code_names(const)
+    return names
 
-    The copy is a new Python function with the same code under another name, so that numba caches
-    its compiled code on disk (next to ``f``'s module) apart from ``f``'s own.
+
+def _fast_copy(f, inline=None):
+    """``f`` (a ``numba.njit`` function) compiled again from its source with ``_FAST_FLAGS``, and so every function it calls.
+
+    The copy is a new Python function with the same code under another name (``__fast``), so that
+    numba caches its compiled code on disk (next to ``f``'s module) apart from ``f``'s own. The
+    compiled functions that ``f`` calls by a global name are replaced, in the copy's globals, by
+    their own fast copies, recursively. Without that numba would compile them inside the copy with
+    the copy's flags (it passes ``_nrt`` and ``error_model`` down to callees that do not set them)
+    and cache that build under the callee's usual name, where the shared path, which counts
+    references, would later load it: a use after free (``malloc(): unaligned tcache chunk``).
+    ``inline`` overrides ``f``'s own ``inline`` option.
     """
-    copy = _FAST_COPIES.get(f)
+    key = (f, inline)
+    copy = _FAST_COPIES.get(key)
     if copy is None:
         py = f.py_func
-        clone = types.FunctionType(py.__code__, py.__globals__, py.__name__ + "__fast", py.__defaults__, py.__closure__)
-        clone.__qualname__ = py.__qualname__ + "__fast"
+        options = {k: v for k, v in f.targetoptions.items() if k in ("inline", "boundscheck", "fastmath")}
+        if inline is not None:
+            options["inline"] = inline
+        callees = {
+            name: py.__globals__[name]
+            for name in _code_names(py.__code__)
+            if isinstance(py.__globals__.get(name), numba.core.dispatcher.Dispatcher)
+        }
+        scope = py.__globals__
+        if callees:
+            scope = dict(py.__globals__)  # the module's names as they are now, the callees' fast copies
+            scope.update({name: _fast_copy(g) for name, g in callees.items() if g is not f})
+        suffix = "__fast" if inline is None else f"__fast_{inline}"
+        clone = types.FunctionType(py.__code__, scope, py.__name__ + suffix, py.__defaults__, py.__closure__)
+        clone.__qualname__ = py.__qualname__ + suffix
         clone.__module__ = py.__module__
         clone.__doc__ = py.__doc__
         try:  # cached on disk where numba can (a module-level function defined in a file)
-            copy = njit(cache=py.__closure__ is None, **_FAST_FLAGS)(clone)
+            copy = njit(cache=py.__closure__ is None, **options, **_FAST_FLAGS)(clone)
         except RuntimeError:  # e.g. defined at an interactive prompt: no file to cache beside
-            copy = njit(**_FAST_FLAGS)(clone)
-        _FAST_COPIES[f] = copy
+            copy = njit(**options, **_FAST_FLAGS)(clone)
+        _FAST_COPIES[key] = copy
     return copy
 
 
@@ -167,12 +200,17 @@ def _loop_source(kind, fast, cache, preamble=""):
     return f"{preamble}from numba import njit\n\n\n@njit({decorator})\n{ast.unparse(tree)}\n"
 
 
+_FILL = njit(cache=True)(_fill)
+
+
 def _loop_namespace(functions, fast):
-    """The names the loop's source refers to: the functions (fast copies or shared) and the helpers."""
-    flags = _FAST_FLAGS if fast else {}
-    fns = tuple(map(_fast_copy, functions)) if fast else tuple(functions)
-    helpers = tuple(njit(inline="always", **flags)(f) for f in (grid_index.py_func, _fill))
-    return dict(zip(_FUNCTION_NAMES + _HELPER_NAMES, fns + helpers))
+    """The names the loop's source refers to: the functions (fast copies or shared) and the helpers (inlined)."""
+    helpers = (grid_index, _FILL)
+    if fast:
+        fns = tuple(_fast_copy(f) for f in functions) + tuple(_fast_copy(f, inline="always") for f in helpers)
+    else:
+        fns = tuple(functions) + tuple(njit(inline="always")(f.py_func) for f in helpers)
+    return dict(zip(_FUNCTION_NAMES + _HELPER_NAMES, fns))
 
 
 def _imported(module, qualname):
@@ -183,9 +221,15 @@ def _imported(module, qualname):
 
 
 def _reference(f):
-    """``(module, qualname)`` under which ``f`` can be imported again, or None."""
+    """``(module, qualname)`` under which ``f`` can be imported again, or None.
+
+    None also for a script's or a prompt's functions (``__main__``): another process's
+    ``__main__`` is another program, and a module without a file has no source to digest.
+    """
     py = getattr(f, "py_func", None)
-    if py is None or "<" in py.__qualname__:
+    if py is None or "<" in py.__qualname__ or py.__module__ in ("__main__", "__mp_main__"):
+        return None
+    if not getattr(sys.modules.get(py.__module__), "__file__", None):
         return None
     try:
         return (py.__module__, py.__qualname__) if _imported(py.__module__, py.__qualname__) is f else None
@@ -299,7 +343,10 @@ def _loop_for(functions, args, fast=True, kind="single"):
         else:
             try:
                 loop = _build(kind, functions, fast)
-                loop.compile(tuple(numba.typeof(a) for a in args))
+                cached = not isinstance(getattr(loop, "_cache", None), (type(None), numba.core.caching.NullCache))
+                what = f"the engine's loop for {', '.join(f.__name__ for f in functions)}"
+                with CompileNotice(what, cached=cached):
+                    loop.compile(tuple(numba.typeof(a) for a in args))
             except (numba.core.errors.NumbaError, KeyError) as exc:
                 warnings.warn(
                     f"the engine runs its slower build for these functions (the fast one failed: "
@@ -311,6 +358,24 @@ def _loop_for(functions, args, fast=True, kind="single"):
         _LOOPS[key] = loop
     return loop
 
+
+
+def _call(loop, args, entries):
+    """``loop(*args)``, through the compiled entry point for the arguments' types.
+
+    Numba's dispatcher types every argument at every call, and each ``NamedTuple`` among them (the
+    agents' records, :mod:`smc_marl.protocols`) costs it microseconds: with one episode per call (a
+    ``callback``) that was a tenth of a game's run. All arguments but the last two, the slices of
+    the results, are the same objects at every chunk of a run, and the slices (fresh, writeable,
+    aligned arrays) differ only in their layout; so the entry point is looked up once per layout
+    (``entries``, one dict per run) and called directly: the same compiled code as ``loop(*args)``.
+    """
+    returns, lengths = args[-2], args[-1]
+    key = (returns.flags.c_contiguous, returns.flags.f_contiguous, lengths.flags.c_contiguous, lengths.flags.f_contiguous)
+    entry = entries.get(key)
+    if entry is None:
+        entry = entries[key] = loop.compile(tuple(numba.typeof(a) for a in args))
+    entry(*args)
 
 
 def _check_spaces(agent, label, obs_space, act_space, env_name):
@@ -358,8 +423,9 @@ def run(
     Parameters
     ----------
     agent : TabularAgent
-        Any of the library's agents; its tables, trial counter and generator advance in place, so
-        the agent afterwards is exactly as :func:`smc_marl.train` would have left it.
+        Any of the library's agents (any :class:`~smc_marl.protocols.EngineAgent`); its tables, trial
+        counter and generator advance in place, so the agent afterwards is exactly as
+        :func:`smc_marl.train` would have left it (and its :meth:`end_episode` is called).
     env : EngineEnv
         The env's compiled functions and parameters.
     episodes : int
@@ -410,23 +476,21 @@ def run(
     bar = tqdm(total=episodes, desc=f"{type(agent).__name__} on {env.name}", disable=not progress, leave=False)
     u_sel = np.empty(agent.n_select_uniforms)
     u_upd = np.empty(agent.n_update_uniforms)
-    functions = (
-        agent._select_fn, agent._update_fn, agent._greedy_fn, agent._action_fn, env.reset, env.step, env.observe
-    )
+    functions = _agent_functions(agent) + (env.reset, env.step, env.observe)
+    entries = {}
     done = 0
     while done < episodes:
         n = min(chunk, episodes - done)
         args = (
-            agent._tables, agent._hp, agent.counters, u_sel, u_upd, disc.low, disc.high, disc.n_intervals,
+            agent.tables, agent.hyperparameters, agent.counters, u_sel, u_upd, disc.low, disc.high, disc.n_intervals,
             env.params, env.aux, state, obs, n, agent.rng, env_rng, bool(learn),
             returns[done:done + n], lengths[done:done + n],
         )  # fmt: skip
-        _loop_for(functions, args, fast=fast)(*args)
+        _call(_loop_for(functions, args, fast=fast), args, entries)
         done += n
         bar.update(n)
     bar.close()
-    agent._current = None
-    agent._pending = None
+    agent.end_episode()
     return returns, lengths
 
 
@@ -509,7 +573,8 @@ _BODIES = {"single": _episodes, "multi": _multi_episodes}
 
 
 def _agent_functions(agent):
-    return (agent._select_fn, agent._update_fn, agent._greedy_fn, agent._action_fn)
+    """The agent's four compiled functions (:class:`~smc_marl.protocols.AgentFunctions`) as a plain tuple."""
+    return tuple(agent.functions)
 
 
 def run_multi(
@@ -600,8 +665,8 @@ def run_multi(
     if env_rng is None:
         env_rng = make_env_rng(seed)
     n = len(ordered)
-    tables = tuple(a._tables for a in ordered)
-    hp = tuple(a._hp for a in ordered)
+    tables = tuple(a.tables for a in ordered)
+    hp = tuple(a.hyperparameters for a in ordered)
     counters = tuple(a.counters for a in ordered)
     rngs = tuple(a.rng for a in ordered)
     obs_low = np.stack([a.discretizer.low for a in ordered])
@@ -623,6 +688,7 @@ def run_multi(
     lengths = np.zeros(episodes, dtype=np.int64)
     functions = functions + (env.reset, env.step, env.observe)
     bar = tqdm(total=episodes, desc=f"{type(ordered[0]).__name__} x{n} on {env.name}", disable=not progress, leave=False)
+    entries = {}
     done = 0
     while done < episodes:
         m = min(chunk, episodes - done)
@@ -631,13 +697,12 @@ def run_multi(
             env.params, env.aux, state, u_reset, obs, actions, live, rewards, terminated, truncated, s, i,
             m, env_rng, bool(learn), returns[:, done:done + m], lengths[done:done + m],
         )  # fmt: skip
-        _loop_for(functions, args, fast=fast, kind="multi")(*args)
+        _call(_loop_for(functions, args, fast=fast, kind="multi"), args, entries)
         done += m
         bar.update(m)
         if callback is not None:
             callback(done - 1, agents)
     bar.close()
     for a in ordered:
-        a._current = None
-        a._pending = None
+        a.end_episode()
     return History(returns={name: returns[k] for k, name in enumerate(names)}, lengths=lengths)

@@ -36,7 +36,7 @@ def test_extreme_but_valid_temperatures_stay_finite(cls):
         for _ in range(30):
             a.act(np.array([100.0, 100.0]))
             a.learn(5.0, np.array([100.0, 100.0]), False)
-        assert all(np.all(np.isfinite(t)) for t in a._tables if t.dtype.kind == "f")
+        assert all(np.all(np.isfinite(t)) for t in a.tables if t.dtype.kind == "f")
 
 
 # ------------------------------------------------------------------ 4. huge rewards; bad learn() arguments
@@ -44,10 +44,10 @@ def test_extreme_but_valid_temperatures_stay_finite(cls):
 def test_rewards_beyond_the_limit_are_refused_and_nothing_changes(reward):
     a = SMCLearner(O, A, seed=0)
     a.act(np.array([1.0, 1.0]))
-    before = [t.copy() for t in a._tables]
+    before = [t.copy() for t in a.tables]
     with pytest.raises(ValueError, match="reward must be a finite number in \\[-1e\\+100, 1e\\+100\\]"):
         a.learn(reward, np.array([1.0, 1.0]), False)
-    assert all(np.array_equal(x, y) for x, y in zip(before, a._tables))
+    assert all(np.array_equal(x, y) for x, y in zip(before, a.tables))
 
 
 def test_rewards_at_the_limit_keep_the_tables_finite():
@@ -55,7 +55,7 @@ def test_rewards_at_the_limit_keep_the_tables_finite():
     for _ in range(50):
         a.act(np.array([1.0, 1.0]))
         a.learn(REWARD_LIMIT, np.array([1.0, 1.0]), False)
-    assert all(np.all(np.isfinite(t)) for t in a._tables if t.dtype.kind == "f")
+    assert all(np.all(np.isfinite(t)) for t in a.tables if t.dtype.kind == "f")
 
 
 @pytest.mark.parametrize("args, match", [((None, [1.0, 1.0], False), "reward must be a real number"),
@@ -118,12 +118,12 @@ def _edit_npz(npz, key, fn):
 
 
 @pytest.mark.parametrize("key, fn, match", [
-    ("table_1", lambda w: -w, "weights must be >= 0"),
-    ("table_1", lambda w: 2 * w, "sum to 1"),
-    ("table_0", lambda a: a + 500.0, "must lie in"),
-    ("table_0", lambda a: a[:, ::-1].copy(), "sorted"),
-    ("table_2", lambda c: c * 0.5, "cumulative weights"),
-    ("table_6", lambda v: v - 5.0, "visit counts"),
+    ("table_weights", lambda w: -w, "weights must be >= 0"),
+    ("table_weights", lambda w: 2 * w, "sum to 1"),
+    ("table_actions", lambda a: a + 500.0, "must lie in"),
+    ("table_actions", lambda a: a[:, ::-1].copy(), "sorted"),
+    ("table_cum_weights", lambda c: c * 0.5, "cumulative weights"),
+    ("table_visits", lambda v: v - 5.0, "visit counts"),
 ])  # fmt: skip
 def test_smc_checkpoint_contents_are_validated(tmp_path, key, fn, match):
     npz, _ = _saved(tmp_path)
@@ -132,8 +132,8 @@ def test_smc_checkpoint_contents_are_validated(tmp_path, key, fn, match):
         SMCLearner.load(tmp_path / "ck")
 
 
-@pytest.mark.parametrize("cls, key", [(DiscreteSarsa, "table_1"), (ContinuousQLearning, "table_1"),
-                                      (TileCodingSarsa, "table_1"), (TileCodingSarsa, "table_2")])  # fmt: skip
+@pytest.mark.parametrize("cls, key", [(DiscreteSarsa, "table_actions"), (ContinuousQLearning, "table_actions"),
+                                      (TileCodingSarsa, "table_candidates"), (TileCodingSarsa, "table_tiles")])  # fmt: skip
 def test_tables_fixed_by_the_hyperparameters_must_match_them(tmp_path, cls, key):
     npz, _ = _saved(tmp_path, cls)
     _edit_npz(npz, key, lambda t: t + (10**6 if t.dtype.kind == "i" else 0.5))

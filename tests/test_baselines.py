@@ -82,7 +82,7 @@ class TestTileCodingSarsa:
         th[0, 0, 1], th[0, 1, 2] = 1.0, 0.5  # Q(s0, a_3) = 1.5
         th[1, 0, 5], th[1, 1, 5] = 2.0, -1.0  # Q(s1, a_10) = 1.0
         before = th.copy()
-        agent._update_fn(agent._tables, agent._hp, np.int64(0), 0, 3, 0.3, 1, 10, False, np.empty(0))
+        agent.functions.update(agent.tables, agent.hyperparameters, np.int64(0), 0, 3, 0.3, 1, 10, False, np.empty(0))
         # alpha = 0.5; target = 0.3 + 0.99 * 1.0 = 1.29; delta = 1.29 - 1.5 = -0.21;
         # each of the two active tiles moves by alpha * delta / 2 = -0.0525
         expected = before.copy()
@@ -98,7 +98,7 @@ class TestTileCodingSarsa:
         th[0, 0, 1], th[0, 1, 2] = 1.0, 0.5
         th[1, :, :] = 100.0  # ignored: terminal
         # after 100 trials alpha = 0.5 / (1 + 0.01 * 100) = 0.25; target = r = -1.5; delta = -3
-        agent._update_fn(agent._tables, agent._hp, np.int64(100), 0, 3, -1.5, 1, 10, True, np.empty(0))
+        agent.functions.update(agent.tables, agent.hyperparameters, np.int64(100), 0, 3, -1.5, 1, 10, True, np.empty(0))
         assert th[0, 0, 1] == pytest.approx(1.0 - 0.375)
         assert th[0, 1, 2] == pytest.approx(0.5 - 0.375)
         assert agent.values[0, 3] == pytest.approx(1.5 + 0.25 * (-3.0))
@@ -211,7 +211,7 @@ class TestContinuousQUpdate:
         q[0] = [-4.0, -1.0, -2.0, -10.0, -1.5]
         q[1] = [0.5, 2.0, -1.0, 0.0, 0.0]
         # next chosen index 2 (value -1) must not matter: the target is 1 + 0.9 * max = 2.8
-        agent._update_fn(agent._tables, agent._hp, np.int64(0), 0, 1, 1.0, 1, 2, False, np.empty(0))
+        agent.functions.update(agent.tables, agent.hyperparameters, np.int64(0), 0, 1, 1.0, 1, 2, False, np.empty(0))
         np.testing.assert_allclose(q[0], [-4.0, 0.14, -1.04, -10.0, -1.5])
 
     def test_decayed_schedules(self):
@@ -226,7 +226,7 @@ class TestEpsilonGreedy:
         rng = np.random.default_rng(7)
         counts = np.zeros(agent.n_actions)
         for _ in range(n_draws):
-            counts[agent._select_fn(agent._tables, agent._hp, np.int64(n_trials), 0, rng.random(2))] += 1
+            counts[agent.functions.select(agent.tables, agent.hyperparameters, np.int64(n_trials), 0, rng.random(2))] += 1
         return counts / n_draws
 
     @pytest.mark.parametrize("n_trials, eps", [(0, 0.4), (200, 0.2)])
@@ -353,7 +353,7 @@ def test_compiled_loop_matches_python_path(cls):
     nb = cls(UNIT_OBS, BOAT_ACTIONS, n_intervals=1, seed=9)
     uniforms = nb.rng.random(300 * nb.n_select_uniforms)
     out, g = _compiled_bandit(
-        nb._select_fn, nb._update_fn, nb._greedy_fn, nb._action_fn, nb._tables, nb._hp,
+        *nb.functions, nb.tables, nb.hyperparameters,
         nb.n_select_uniforms, uniforms, a_star,
     )  # fmt: skip
     np.testing.assert_array_equal(out, py_actions)
@@ -398,30 +398,30 @@ class TestDiscreteSarsaStepSize:
 
     def test_visit_worked_example(self):
         agent = self.agent("visit")
-        q, f = agent.values, agent._update_fn
+        q, f = agent.values, agent.functions.update
         # target = 1 + 0.9 * Q(s1, a2) = 2.8; first update of (s0, a1): alpha = 0.5
-        f(agent._tables, agent._hp, MANY, 0, 1, 1.0, 1, 2, False, EMPTY)
+        f(agent.tables, agent.hyperparameters, MANY, 0, 1, 1.0, 1, 2, False, EMPTY)
         assert q[0, 1] == pytest.approx(1.4)
         # second update of (s0, a1): alpha = 0.5 / (1 + 0.01 * 1); 1.4 + (0.5 / 1.01) * (2.8 - 1.4)
-        f(agent._tables, agent._hp, MANY, 0, 1, 1.0, 1, 2, False, EMPTY)
+        f(agent.tables, agent.hyperparameters, MANY, 0, 1, 1.0, 1, 2, False, EMPTY)
         assert q[0, 1] == pytest.approx(1.4 + 0.7 / 1.01)
         # first update of another pair (s1, a2), terminal with r = 0, after 1000 trials: alpha = 0.5
-        f(agent._tables, agent._hp, MANY, 1, 2, 0.0, 1, 2, True, EMPTY)
+        f(agent.tables, agent.hyperparameters, MANY, 1, 2, 0.0, 1, 2, True, EMPTY)
         assert q[1, 2] == pytest.approx(1.0)
         expected = np.zeros((2, 5))
         expected[0, 1], expected[1, 2] = 2.0, 1.0
         np.testing.assert_array_equal(agent.visits, expected)
-        assert agent.visits.dtype == np.float64 and agent.visits is agent._tables[3]
+        assert agent.visits.dtype == np.float64 and agent.visits is agent.tables.visits
 
     def test_trial_worked_example(self):
         agent = self.agent("trial")
-        q, f = agent.values, agent._update_fn
+        q, f = agent.values, agent.functions.update
         a = 0.5 / 11  # the same rate for every pair after 1000 trials
-        f(agent._tables, agent._hp, MANY, 0, 1, 1.0, 1, 2, False, EMPTY)
+        f(agent.tables, agent.hyperparameters, MANY, 0, 1, 1.0, 1, 2, False, EMPTY)
         assert q[0, 1] == pytest.approx(2.8 * a)
-        f(agent._tables, agent._hp, MANY, 0, 1, 1.0, 1, 2, False, EMPTY)
+        f(agent.tables, agent.hyperparameters, MANY, 0, 1, 1.0, 1, 2, False, EMPTY)
         assert q[0, 1] == pytest.approx(2.8 * a + a * (2.8 - 2.8 * a))
-        f(agent._tables, agent._hp, MANY, 1, 2, 0.0, 1, 2, True, EMPTY)
+        f(agent.tables, agent.hyperparameters, MANY, 1, 2, 0.0, 1, 2, True, EMPTY)
         assert q[1, 2] == pytest.approx(2.0 * (1 - a))
         assert not agent.visits.any()  # not counted per trial
 
@@ -446,15 +446,15 @@ class TestDiscreteSarsaStepSize:
 class TestTileCodingStepSize:
     def test_visit_worked_example(self):
         agent = TileCodingSarsa(UNIT_OBS, BOAT_ACTIONS, n_intervals=2, gamma=0.99, step_size="visit", seed=0)
-        th, f = agent.weights, agent._update_fn
+        th, f = agent.weights, agent.functions.update
         # candidate 3 has tiles (1, 2); candidate 10 has tiles (5, 5); candidate 2 has tiles (1, 1)
         th[0, 0, 1], th[0, 1, 2] = 1.0, 0.5  # Q(s0, a_3) = 1.5
         th[1, 0, 5], th[1, 1, 5] = 2.0, -1.0  # Q(s1, a_10) = 1.0
         # first update of (s0, a_3), after 1000 trials: alpha = 0.5; target 1.29, delta -0.21
-        f(agent._tables, agent._hp, MANY, 0, 3, 0.3, 1, 10, False, EMPTY)
+        f(agent.tables, agent.hyperparameters, MANY, 0, 3, 0.3, 1, 10, False, EMPTY)
         assert th[0, 0, 1] == pytest.approx(0.9475) and th[0, 1, 2] == pytest.approx(0.4475)
         # second: alpha = 0.5 / 1.01, delta = 1.29 - 1.395 = -0.105, each tile by alpha delta / 2
-        f(agent._tables, agent._hp, MANY, 0, 3, 0.3, 1, 10, False, EMPTY)
+        f(agent.tables, agent.hyperparameters, MANY, 0, 3, 0.3, 1, 10, False, EMPTY)
         tile_step = 0.5 / 1.01 * -0.105 / 2
         assert th[0, 0, 1] == pytest.approx(0.9475 + tile_step)
         assert th[0, 1, 2] == pytest.approx(0.4475 + tile_step)
@@ -463,7 +463,7 @@ class TestTileCodingStepSize:
         # Q(s0, a_2) = th[0, 0, 1] + th[0, 1, 1]; terminal with r = 0 halves it
         q2 = agent.values[0, 2]
         assert q2 == pytest.approx(0.9475 + tile_step)
-        f(agent._tables, agent._hp, MANY, 0, 2, 0.0, 1, 10, True, EMPTY)
+        f(agent.tables, agent.hyperparameters, MANY, 0, 2, 0.0, 1, 10, True, EMPTY)
         assert agent.values[0, 2] == pytest.approx(q2 / 2)
         assert th[0, 1, 1] == pytest.approx(-q2 / 4)
         expected = np.zeros((2, 80))
@@ -475,7 +475,7 @@ class TestTileCodingStepSize:
         th = agent.weights
         th[0, 0, 1], th[0, 1, 2] = 1.0, 0.5
         for _ in range(2):  # alpha = 0.5 / 11 both times
-            agent._update_fn(agent._tables, agent._hp, MANY, 0, 3, -1.5, 1, 10, True, EMPTY)
+            agent.functions.update(agent.tables, agent.hyperparameters, MANY, 0, 3, -1.5, 1, 10, True, EMPTY)
         a = 0.5 / 11
         q = 1.5 + a * (-1.5 - 1.5)
         assert agent.values[0, 3] == pytest.approx(q + a * (-1.5 - q))
@@ -485,22 +485,22 @@ class TestTileCodingStepSize:
 class TestContinuousQStepSize:
     def test_visit_worked_example(self):
         agent = five_action_agent(gamma=0.9, step_size="visit", seed=0)
-        q, f = agent.values, agent._update_fn
+        q, f = agent.values, agent.functions.update
         q[0] = [-4.0, -1.0, -2.0, -10.0, -1.5]
         q[1] = [0.5, 2.0, -1.0, 0.0, 0.0]  # max 2: target 2.8
         # 1st update around j = 1: c = (0, 0.6, 0.4); a_1 and a_2 updated for the first time, alpha 0.5
-        f(agent._tables, agent._hp, MANY, 0, 1, 1.0, 1, 2, False, EMPTY)
+        f(agent.tables, agent.hyperparameters, MANY, 0, 1, 1.0, 1, 2, False, EMPTY)
         np.testing.assert_allclose(q[0], [-4.0, 0.14, -1.04, -10.0, -1.5])
         np.testing.assert_array_equal(agent.visits[0], [0, 1, 1, 0, 0])  # a_0 (c = 0) not counted
         # 2nd around j = 1: shifted (0, 4.14, 2.96), c = (0, 4.14, 2.96) / 7.1; both at alpha 0.5 / 1.01
-        f(agent._tables, agent._hp, MANY, 0, 1, 1.0, 1, 2, False, EMPTY)
+        f(agent.tables, agent.hyperparameters, MANY, 0, 1, 1.0, 1, 2, False, EMPTY)
         q1 = 0.14 + 0.5 / 1.01 * (4.14 / 7.1) * (2.8 - 0.14)
         q2 = -1.04 + 0.5 / 1.01 * (2.96 / 7.1) * (2.8 + 1.04)
         np.testing.assert_allclose(q[0], [-4.0, q1, q2, -10.0, -1.5])
         # 3rd around j = 3, terminal, r = 1: K = {2, 3, 4}, Q = (q2, -10, -1.5), shifted (q2 + 10, 0, 8.5):
         # a_2 (its third update) at 0.5 / 1.02, a_4 (its first) at 0.5, a_3 (c = 0) untouched
         w2, w4 = q2 + 10.0, 8.5
-        f(agent._tables, agent._hp, MANY, 0, 3, 1.0, 1, 2, True, EMPTY)
+        f(agent.tables, agent.hyperparameters, MANY, 0, 3, 1.0, 1, 2, True, EMPTY)
         q2_new = q2 + 0.5 / 1.02 * w2 / (w2 + w4) * (1.0 - q2)
         q4_new = -1.5 + 0.5 * w4 / (w2 + w4) * (1.0 + 1.5)
         np.testing.assert_allclose(q[0], [-4.0, q1, q2_new, -10.0, q4_new])
@@ -511,7 +511,7 @@ class TestContinuousQStepSize:
         q = agent.values
         q[0] = [-4.0, -1.0, -2.0, -10.0, -1.5]
         q[1] = [0.5, 2.0, -1.0, 0.0, 0.0]
-        agent._update_fn(agent._tables, agent._hp, MANY, 0, 1, 1.0, 1, 2, False, EMPTY)
+        agent.functions.update(agent.tables, agent.hyperparameters, MANY, 0, 1, 1.0, 1, 2, False, EMPTY)
         a = 0.5 / 11
         np.testing.assert_allclose(q[0], [-4.0, -1.0 + a * 0.6 * 3.8, -2.0 + a * 0.4 * 4.8, -10.0, -1.5])
         assert not agent.visits.any()
@@ -523,10 +523,10 @@ def test_step_size_default_is_trial_and_bit_identical(cls):
     trial = cls(UNIT_OBS, BOAT_ACTIONS, step_size="trial", seed=21)
     visit = cls(UNIT_OBS, BOAT_ACTIONS, step_size="visit", seed=21)
     assert default.step_size == "trial" and trial.step_size == "trial" and visit.step_size == "visit"
-    assert default._hp[-1] == 0.0 and visit._hp[-1] == 1.0
+    assert default.hyperparameters.per_visit == 0.0 and visit.hyperparameters.per_visit == 1.0
     a, b, c = (play(x, 600, seed=8) for x in (default, trial, visit))
     np.testing.assert_array_equal(a, b)
-    assert all(np.array_equal(x, y) for x, y in zip(default._tables, trial._tables))
+    assert all(np.array_equal(x, y) for x, y in zip(default.tables, trial.tables))
     assert not trial.visits.any()
     assert not np.array_equal(a, c)  # the per-visit rates learn other values, hence other actions
     # one count per update; continuous Q-learning counts each of the 1 to 3 contributing actions
@@ -570,8 +570,8 @@ def test_visit_engine_equals_python_path(cls, kw, fast):
     r, lengths = run(a2, boat_v0.engine_env(), 30, seed=4, fast=fast)
     np.testing.assert_array_equal(h.returns["boat_0"], r)
     np.testing.assert_array_equal(h.lengths, lengths)
-    assert len(a1._tables) == len(a2._tables)
-    assert all(np.array_equal(x, y) for x, y in zip(a1._tables, a2._tables))
+    assert len(a1.tables) == len(a2.tables)
+    assert all(np.array_equal(x, y) for x, y in zip(a1.tables, a2.tables))
     assert a1.rng.bit_generator.state == a2.rng.bit_generator.state and a1.n_trials == a2.n_trials == 30
     assert a1.visits.max() >= 2  # some pair was updated more than once: the per-visit rates were used
 
@@ -588,11 +588,11 @@ def test_visit_checkpoint_round_trip(tmp_path, cls, kw):
     train(env_b, {"boat_0": b}, 30, seed=1)
     b.save(tmp_path / "ckpt")
     c = cls.load(tmp_path / "ckpt")
-    assert c.step_size == "visit" and c._hp[-1] == 1.0
+    assert c.step_size == "visit" and c.hyperparameters.per_visit == 1.0
     assert c.visits.any()
     np.testing.assert_array_equal(c.visits, b.visits)
     h1 = train(env, {"boat_0": a}, 20)
     h2 = train(env_b, {"boat_0": c}, 20)
     np.testing.assert_array_equal(h1.returns["boat_0"], h2.returns["boat_0"])
-    assert all(np.array_equal(x, y) for x, y in zip(a._tables, c._tables))
+    assert all(np.array_equal(x, y) for x, y in zip(a.tables, c.tables))
     assert a.rng.bit_generator.state == c.rng.bit_generator.state

@@ -31,7 +31,7 @@ def test_save_load_continue_identically(tmp_path, cls, kw):
     h1 = train(env, {"boat_0": a}, 80)
     h2 = train(env_b, {"boat_0": c}, 80)
     np.testing.assert_array_equal(h1.returns["boat_0"], h2.returns["boat_0"])
-    assert all(np.array_equal(x, y) for x, y in zip(a._tables, c._tables))
+    assert all(np.array_equal(x, y) for x, y in zip(a.tables, c.tables))
     assert a.rng.bit_generator.state == c.rng.bit_generator.state
 
 
@@ -60,9 +60,9 @@ def test_wrong_shape(tmp_path):
     npz, _ = a.save(tmp_path / "s")
     with np.load(npz) as z:
         arrays = {k: z[k] for k in z.files}
-    arrays["table_0"] = arrays["table_0"][:, :3]
+    arrays["table_values"] = arrays["table_values"][:, :3]
     np.savez(npz, **arrays)
-    with pytest.raises(CheckpointError, match="table_0.*shape"):
+    with pytest.raises(CheckpointError, match="table_values.*shape"):
         DiscreteSarsa.load(tmp_path / "s")
 
 
@@ -78,7 +78,7 @@ def test_pickled_object_is_refused_and_never_run(tmp_path):
     npz, _ = a.save(tmp_path / "p")
     with np.load(npz) as z:
         arrays = {k: z[k] for k in z.files}
-    arrays["table_0"] = np.array([_Boom()], dtype=object)
+    arrays["table_values"] = np.array([_Boom()], dtype=object)
     np.savez(npz, **arrays)  # numpy pickles object arrays when writing
     marker = "/tmp/smc-marl-pickle-ran"
     if os.path.exists(marker):

@@ -16,7 +16,7 @@ def _agents(cls, env, seed, **kw):
 
 def _same(a, b):
     for name in a:
-        assert all(np.array_equal(x, y) for x, y in zip(a[name]._tables, b[name]._tables)), name
+        assert all(np.array_equal(x, y) for x, y in zip(a[name].tables, b[name].tables)), name
         assert a[name].rng.bit_generator.state == b[name].rng.bit_generator.state, name
         assert a[name].n_trials == b[name].n_trials, name
 

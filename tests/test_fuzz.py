@@ -48,7 +48,7 @@ def _sound(agent, steps=5):
         a = agent.act(obs)
         assert a.shape == (1,) and agent.low <= a[0] <= agent.high
         agent.learn(1.0, obs, False)
-    for t in agent._tables:
+    for t in agent.tables:
         if t.dtype.kind == "f":
             assert np.all(np.isfinite(t))
 
@@ -155,7 +155,7 @@ _LOAD = textwrap.dedent(
             x = a.act(obs)
             assert a.low <= x[0] <= a.high, (path, x)
             a.learn(1.0, obs, False)
-        assert all(np.all(np.isfinite(t)) for t in a._tables if t.dtype.kind == "f"), path
+        assert all(np.all(np.isfinite(t)) for t in a.tables if t.dtype.kind == "f"), path
         print("loaded", path)
     """
 )

@@ -14,7 +14,7 @@ from smc_marl.metrics import nash_conv
 def _collapsed(agent, at):
     agent.actions[:] = at  # every particle on one point, equal weights and values
     agent.weights[:] = 1.0 / agent.n_samples
-    agent._tables[2][:] = np.cumsum(agent.weights, axis=1)
+    agent.tables.cum_weights[:] = np.cumsum(agent.weights, axis=1)
     agent.values[:] = 0.0
     return agent
 

@@ -225,11 +225,11 @@ def test_policy_of_value_based_is_greedy_and_draws_nothing(cls):
         a = ag.act(OBS)
         ag.learn(float(-(a[0] - 0.3) ** 2), OBS, False, False)
     state = ag.rng.bit_generator.state
-    pending = ag._pending
+    pending = ag.episode_state.pending
     s, p = policy_of(ag, OBS)
     assert s.shape == (1,) and p.tolist() == [1.0]
     assert s[0] == ag.act(OBS, greedy=True)[0]
-    assert ag.rng.bit_generator.state == state and ag._pending == pending
+    assert ag.rng.bit_generator.state == state and ag.episode_state.pending == pending
 
 
 def test_nash_conv_reads_agents():

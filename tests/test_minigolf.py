@@ -375,7 +375,7 @@ AGENTS = [
 
 
 def _same_agents(a, b):
-    assert all(np.array_equal(x, y) for x, y in zip(a._tables, b._tables))
+    assert all(np.array_equal(x, y) for x, y in zip(a.tables, b.tables))
     assert a.rng.bit_generator.state == b.rng.bit_generator.state
     assert a.n_trials == b.n_trials
 

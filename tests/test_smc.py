@@ -128,7 +128,7 @@ def test_literal_eq2_versus_boltzmann_reading():
     ag = SMCLearner.paper(ONE_STATE, DEG, n_samples=3, alpha0=1.0, alpha_decay=0, tau0=4.0, tau_decay=0,
                     sigma=0.01, weight_update="literal", seed=0)
     ag.act(0)
-    i = ag._current[1]
+    i = ag.episode_state.current[1]
     ag.learn(2.0, None, True)  # Q_i: 0 -> 2
     expect = np.ones(3)
     expect[i] = math.exp(2.0 / 4.0)
@@ -154,7 +154,7 @@ def test_sarsa_target_uses_the_next_executed_sample():
                     sigma=0.01, seed=5)
     ag.values[1] = [1.0, 2.0, 3.0, 4.0]
     ag.act(np.array([0.5]))  # state 0
-    s, i = ag._current
+    s, i = ag.episode_state.current
     ag.learn(1.0, np.array([1.5]), False)  # to state 1
     a_next = ag.act(np.array([1.5]))
     j = int(np.flatnonzero(ag.actions[1] == a_next[0])[0])

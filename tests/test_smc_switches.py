@@ -117,7 +117,7 @@ def _one_state_agent(**kw):
 def _update(agent, i, reward, u=None):
     n = agent.n_samples
     u = np.full(n + 2, 0.5) if u is None else u
-    return _smc_update(agent._tables, agent._hp, agent.counters[0], 0, i, reward, 0, i, True, u)
+    return _smc_update(agent.tables, agent.hyperparameters, agent.counters[0], 0, i, reward, 0, i, True, u)
 
 
 def test_per_visit_step_size_counts_updates_of_the_sample():
@@ -146,7 +146,7 @@ def test_children_of_a_resampling_start_a_fresh_or_partly_fresh_count(child_visi
     _update(a, 2, 10.0)  # sample 2 far ahead: the weights collapse on it, the state resamples
     parents_visits = 9.0  # its count after this update
     np.testing.assert_allclose(a.visits[0], child_visits * parents_visits)
-    assert a._tables[7][0].tolist() == [0.0, 0.0, 0.0]  # updates since drawn: all new
+    assert a.tables.recent_visits[0].tolist() == [0.0, 0.0, 0.0]  # updates since drawn: all new
 
 
 def test_resampling_waits_for_evidence():
@@ -353,7 +353,7 @@ def test_engine_equals_pettingzoo_path_for_every_switch(name):
     h = train(BOAT, {"boat_0": a1}, 150, seed=4)
     r, _ = run(a2, boat_v0.engine_env(), 150, seed=4)
     np.testing.assert_array_equal(h.returns["boat_0"], r)
-    assert all(np.array_equal(x, y) for x, y in zip(a1._tables, a2._tables))
+    assert all(np.array_equal(x, y) for x, y in zip(a1.tables, a2.tables))
     he = evaluate(BOAT, {"boat_0": a1}, 10, seed=9)
     re_, _ = run(a2, boat_v0.engine_env(), 10, seed=9, learn=False)
     np.testing.assert_array_equal(he.returns["boat_0"], re_)
@@ -364,7 +364,7 @@ def test_checkpoint_of_a_greedy_tempered_agent_round_trips(tmp_path):
     # stores a finite sentinel and the loaded agent continues identically
     a = SMCLearner(O, A, seed=5, ess_target=0.05)
     run(a, boat_v0.engine_env(), 300, seed=1)
-    assert np.any(a._tables[8] >= 1e300)
+    assert np.any(a.tables.tempering >= 1e300)
     a.save(tmp_path / "ck")
     b = SMCLearner.load(tmp_path / "ck")
     r1, _ = run(a, boat_v0.engine_env(), 50, seed=2)

@@ -1,11 +1,14 @@
 """The one protocol every agent follows: discretize, select, learn.
 
-An agent keeps its tables in numpy arrays and its step logic in three compiled functions
-(``_select_fn``, ``_update_fn``, ``_greedy_fn``, ``_action_fn``); :meth:`TabularAgent.act` and
-:meth:`TabularAgent.learn` call them one step at a time, and :mod:`smc_marl.engine` calls the very
-same functions in a compiled loop. Randomness enters the compiled functions only as arrays of
-uniform numbers that the caller draws from the agent's ``numpy.random.Generator``, a fixed count per
-call (:attr:`TabularAgent.n_select_uniforms`, :attr:`TabularAgent.n_update_uniforms`), so both paths
+An agent keeps its tables in a record of numpy arrays (``agent.tables``), its hyperparameters in a
+record of numbers (``agent.hyperparameters``) and its step logic in four compiled functions
+(``agent.functions``: ``select``, ``update``, ``greedy``, ``action_of``); the records, the
+functions' signatures and everything else the compiled engine reads of an agent are documented in
+one place, :mod:`smc_marl.protocols`. :meth:`TabularAgent.act` and :meth:`TabularAgent.learn` call
+the functions one step at a time, and :mod:`smc_marl.engine` calls the very same functions in a
+compiled loop. Randomness enters the compiled functions only as arrays of uniform numbers that the
+caller draws from the agent's ``numpy.random.Generator``, a fixed count per call
+(:attr:`TabularAgent.n_select_uniforms`, :attr:`TabularAgent.n_update_uniforms`), so both paths
 consume the generator identically and give the same run for the same seed.
 
 The order of one SARSA step (Eq. 1) is the order of Algorithm 1:
@@ -25,24 +28,27 @@ import numpy as np
 
 from .._validation import action_bounds, check_real
 from ..discretization import StateDiscretizer
+from ..protocols import AgentFunctions, EpisodeState
 from ..schedules import decayed
 
 
 class TabularAgent:
     """Shared machinery of the tabular agents (not used directly).
 
-    Subclasses set ``self._tables`` (a tuple of arrays), ``self._hp`` (a float64 array of
-    hyperparameters) and the compiled functions ``_select_fn(tables, hp, n_trials, s, u) -> i``,
-    ``_update_fn(tables, hp, n_trials, s, i, r, s2, i2, terminal, u) -> i2``,
-    ``_greedy_fn(tables, s) -> i`` and ``_action_fn(tables, hp, s, i) -> float``.
+    Subclasses set the class attribute ``functions`` (an
+    :class:`~smc_marl.protocols.AgentFunctions`) and, in ``__init__``, ``self.tables`` (their tables
+    record) and ``self.hyperparameters`` (their hyperparameters record); :mod:`smc_marl.protocols`
+    documents the records and the functions' signatures.
     """
 
+    #: the four compiled functions (:class:`~smc_marl.protocols.AgentFunctions`)
+    functions: AgentFunctions
     #: uniform numbers drawn for each action selection
     n_select_uniforms = 1
     #: uniform numbers drawn for each learning update
     n_update_uniforms = 0
-    #: indices of ``_tables`` fixed by the hyperparameters (a loaded checkpoint must match them)
-    _constant_tables = ()
+    #: names of the fields of ``tables`` fixed by the hyperparameters (a loaded checkpoint must match them)
+    constant_tables = ()
 
     def __init__(self, observation_space, action_space, *, n_intervals, alpha0, alpha_decay, gamma, seed):
         self.observation_space = observation_space
@@ -66,6 +72,7 @@ class TabularAgent:
         self.counters = np.zeros(1, dtype=np.int64)
         self._current = None  # (s_t, index of a_t)
         self._pending = None  # (s_{t+1}, index of a_{t+1}) chosen by learn
+        self._direct = None  # the functions' compiled code for this agent's records (see _calls)
 
     # ------------------------------------------------------------------ acting
     @property
@@ -87,10 +94,27 @@ class TabularAgent:
     @property
     def n_choices(self) -> int:
         """The number of actions (samples, discrete actions) the agent chooses among in a state."""
-        return int(self._tables[0].shape[1])
+        return int(self.visits.shape[1])
 
     def _uniforms(self, n):
         return self.rng.random(n) if n else _EMPTY
+
+    def _calls(self):
+        """``functions`` as the compiled code for this agent's records, called without numba's dispatch.
+
+        Numba's dispatcher resolves the types of a ``NamedTuple`` argument at every call, several
+        microseconds per record, more than a whole step of the compiled code; :meth:`act` and
+        :meth:`learn` therefore call the entry points that the dispatcher would pick for these
+        records' types (:func:`_entry_points`), the same compiled code. They are looked up again
+        whenever ``functions``, ``tables`` or ``hyperparameters`` is another object.
+        """
+        d = self._direct
+        if d is None or d[0] is not self.functions or d[1] is not self.tables or d[2] is not self.hyperparameters:
+            d = self._direct = (
+                self.functions, self.tables, self.hyperparameters,
+                _entry_points(self.functions, self.tables, self.hyperparameters),
+            )  # fmt: skip
+        return d[3]
 
     def act(self, obs, greedy=False):
         """The action for observation ``obs``, an array of shape ``(1,)``.
@@ -104,16 +128,17 @@ class TabularAgent:
             draw and no effect on learning.
         """
         s = self.discretizer(obs)
+        f, tables, hp = self._calls(), self.tables, self.hyperparameters
         if greedy:
-            i = self._greedy_fn(self._tables, s)
-            return np.array([self._action_fn(self._tables, self._hp, s, i)])
+            i = f.greedy(tables, s)
+            return np.array([f.action_of(tables, hp, s, i)])
         if self._pending is not None and self._pending[0] == s:
             i = self._pending[1]
         else:
-            i = self._select_fn(self._tables, self._hp, self.counters[0], s, self._uniforms(self.n_select_uniforms))
+            i = f.select(tables, hp, self.counters[0], s, self._uniforms(self.n_select_uniforms))
         self._pending = None
         self._current = (s, i)
-        return np.array([self._action_fn(self._tables, self._hp, s, i)])
+        return np.array([f.action_of(tables, hp, s, i)])
 
     def learn(self, reward, next_obs, terminated, truncated=False):
         """Learn from the transition that followed the last :meth:`act`.
@@ -153,13 +178,14 @@ class TabularAgent:
         terminated, truncated = flags["terminated"], flags["truncated"]
         s, i = self._current
         n = self.counters[0]
+        f, tables, hp = self._calls(), self.tables, self.hyperparameters
         if terminated:
             s2, i2 = s, i  # unused by the update when terminal
         else:
             s2 = self.discretizer(next_obs)
-            i2 = self._select_fn(self._tables, self._hp, n, s2, self._uniforms(self.n_select_uniforms))
+            i2 = f.select(tables, hp, n, s2, self._uniforms(self.n_select_uniforms))
         u = self._uniforms(self.n_update_uniforms)
-        i2 = self._update_fn(self._tables, self._hp, n, s, i, r, s2, i2, bool(terminated), u)
+        i2 = f.update(tables, hp, n, s, i, r, s2, i2, bool(terminated), u)
         self._current = None
         if terminated or truncated:
             self._pending = None
@@ -168,11 +194,49 @@ class TabularAgent:
             self._pending = (s2, i2)
 
     def end_episode(self):
-        """Forget the pending action (use when an episode is abandoned without a final ``learn``)."""
+        """Forget the step in progress (:attr:`episode_state`).
+
+        Use it when an episode is abandoned without a final ``learn``; the engine calls it after
+        its runs, which end with whole episodes.
+        """
         self._current = None
         self._pending = None
 
-    def _table_problems(self):
+    @property
+    def episode_state(self) -> EpisodeState:
+        """The learning step in progress, an :class:`~smc_marl.protocols.EpisodeState`.
+
+        ``current`` is ``(s_t, i_t)`` of the last :meth:`act` (until its :meth:`learn`), ``pending``
+        ``(s_{t+1}, i_{t+1})`` drawn by the last :meth:`learn` for the next :meth:`act`; ``None``
+        where there is none. Checkpoints save it and restore it by assignment, which checks that
+        each pair is two integers in range (the compiled functions index the tables with them) and
+        raises ``ValueError`` otherwise.
+        """
+        return EpisodeState(current=self._current, pending=self._pending)
+
+    @episode_state.setter
+    def episode_state(self, state):
+        current, pending = state
+        self._current = self._checked_pair("current", current)
+        self._pending = self._checked_pair("pending", pending)
+
+    def _checked_pair(self, key, v):
+        if v is None:
+            return None
+        if (
+            not isinstance(v, (list, tuple))
+            or len(v) != 2
+            or not all(isinstance(x, (int, np.integer)) and not isinstance(x, (bool, np.bool_)) for x in v)
+        ):
+            raise ValueError(f"{key} must be a pair of integers [state, action index], got {v!r}")
+        s, i = int(v[0]), int(v[1])
+        if not (0 <= s < self.n_states):
+            raise ValueError(f"{key} state {s} outside [0, {self.n_states})")
+        if not (0 <= i < self.n_choices):
+            raise ValueError(f"{key} action index {i} outside [0, {self.n_choices})")
+        return (s, i)
+
+    def table_problems(self):
         """What is out of range in the learned tables (a list of messages; empty when all is well)."""
         visits = self.visits
         return [] if np.all(visits >= 0) else ["visit counts must be >= 0"]
@@ -203,6 +267,31 @@ class TabularAgent:
 
 
 _EMPTY = np.empty(0)
+
+
+def _entry_points(functions, tables, hp):
+    """The compiled code of ``functions`` for the argument types :meth:`TabularAgent.act` and
+    :meth:`TabularAgent.learn` pass with these records (numba's ``Dispatcher.compile``, which
+    loads or compiles the same specialisation a call would); a function that is not a numba
+    dispatcher, or does not compile for these types, is kept as it is."""
+    import numba
+    from numba.core import types
+
+    t, h = numba.typeof(tables), numba.typeof(hp)
+    i64, f64, u = types.int64, types.float64, types.Array(types.float64, 1, "C")
+    signatures = AgentFunctions(
+        select=(t, h, i64, i64, u),
+        update=(t, h, i64, i64, i64, f64, i64, i64, types.boolean, u),
+        greedy=(t, i64),
+        action_of=(t, h, i64, i64),
+    )
+    out = []
+    for f, sig in zip(functions, signatures):
+        try:
+            out.append(f.compile(sig))
+        except Exception:  # not a numba dispatcher, or typed differently: numba's own dispatch
+            out.append(f)
+    return AgentFunctions(*out)
 
 
 #: What the ``N`` of a learning-rate schedule ``alpha0 / (1 + alpha_decay N)`` counts: ``"trial"``,

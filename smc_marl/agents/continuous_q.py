@@ -7,13 +7,15 @@ from numba import njit
 
 from .._validation import check_choice, check_int, check_real
 from ..kernels import sarsa_target, td_update
+from ..protocols import AgentFunctions, ContinuousQHyperparameters, ContinuousQTables, record
 from ..schedules import decayed
 from ._tabular import MAX_CHOICES, STEP_SIZES, TabularAgent, check_table_size
 from .discrete_sarsa import evenly_spaced_actions
 
-__all__ = ["ContinuousQLearning", "neighbour_contributions", "interpolated_action"]
-
-_ALPHA0, _ALPHA_DECAY, _GAMMA, _EPS0, _EPS_DECAY, _PER_VISIT = range(6)
+__all__ = [
+    "ContinuousQLearning", "neighbour_contributions", "interpolated_action", "ContinuousQTables",
+    "ContinuousQHyperparameters",
+]  # fmt: skip
 
 
 @njit(cache=True, inline="always")
@@ -78,9 +80,9 @@ def interpolated_action(actions, j, contributions):
 
 @njit(cache=True)
 def _cq_select(tables, hp, n_trials, s, u):
-    q = tables[0][s]
+    q = tables.values[s]
     n = q.shape[0]
-    if u[0] < decayed(hp[_EPS0], hp[_EPS_DECAY], n_trials):
+    if u[0] < decayed(hp.epsilon0, hp.epsilon_decay, n_trials):
         j = int(u[1] * n)
         return j if j < n else n - 1
     # greedy, ties broken at random with the second uniform
@@ -105,24 +107,24 @@ def _cq_select(tables, hp, n_trials, s, u):
 
 @njit(cache=True)
 def _cq_update(tables, hp, n_trials, s, i, reward, s2, i2, terminal, u):
-    q, actions, contrib, visits = tables
+    q, contrib, visits = tables.values, tables.contributions, tables.visits
     n = q.shape[1]
-    per_visit = hp[_PER_VISIT] != 0.0
-    alpha = decayed(hp[_ALPHA0], hp[_ALPHA_DECAY], n_trials)
+    per_visit = hp.per_visit != 0.0
+    alpha = decayed(hp.alpha0, hp.alpha_decay, n_trials)
     next_value = 0.0
     if not terminal:  # max_a Q(s_{t+1}, a)
         next_value = q[s2, 0]
         for k in range(1, n):
             if q[s2, k] > next_value:
                 next_value = q[s2, k]
-    target = sarsa_target(reward, hp[_GAMMA], next_value, terminal)
+    target = sarsa_target(reward, hp.gamma, next_value, terminal)
     # the contributions of the executed action, recomputed from Q(s, .) as it was at act time
     neighbour_contributions(q[s], i, contrib)
     for o in range(3):
         k = i - 1 + o
         if 0 <= k < n and contrib[o] > 0.0:
             if per_visit:  # step_size="visit": N counts the earlier updates of (s, a_k)
-                alpha_k = decayed(hp[_ALPHA0], hp[_ALPHA_DECAY], visits[s, k])
+                alpha_k = decayed(hp.alpha0, hp.alpha_decay, visits[s, k])
                 visits[s, k] += 1.0
                 q[s, k] = td_update(q[s, k], target, alpha_k * contrib[o])
             else:
@@ -132,14 +134,14 @@ def _cq_update(tables, hp, n_trials, s, i, reward, s2, i2, terminal, u):
 
 @njit(cache=True)
 def _cq_greedy(tables, s):
-    return np.argmax(tables[0][s])
+    return np.argmax(tables.values[s])
 
 
 @njit(cache=True)
 def _cq_action(tables, hp, s, i):
-    q, actions, contrib, visits = tables
-    neighbour_contributions(q[s], i, contrib)
-    return interpolated_action(actions, i, contrib)
+    contrib = tables.contributions
+    neighbour_contributions(tables.values[s], i, contrib)
+    return interpolated_action(tables.actions, i, contrib)
 
 
 class ContinuousQLearning(TabularAgent):
@@ -235,12 +237,10 @@ class ContinuousQLearning(TabularAgent):
 
     n_select_uniforms = 2
     n_update_uniforms = 0
-    _select_fn = staticmethod(_cq_select)
-    _update_fn = staticmethod(_cq_update)
-    _greedy_fn = staticmethod(_cq_greedy)
-    _action_fn = staticmethod(_cq_action)
+    #: the compiled functions (:mod:`smc_marl.protocols`)
+    functions = AgentFunctions(select=_cq_select, update=_cq_update, greedy=_cq_greedy, action_of=_cq_action)
 
-    _constant_tables = (1,)
+    constant_tables = ("actions",)
 
     def __init__(
         self,
@@ -273,16 +273,18 @@ class ContinuousQLearning(TabularAgent):
         self.action_values = evenly_spaced_actions(self.low, self.high, self.n_actions)
         q = np.zeros((self.n_states, self.n_actions))
         visits = np.zeros((self.n_states, self.n_actions))
-        self._tables = (q, self.action_values, np.zeros(3), visits)
-        per_visit = 1.0 if self.step_size == "visit" else 0.0
-        self._hp = np.array(
-            [self.alpha0, self.alpha_decay, self.gamma, self.epsilon0, self.epsilon_decay, per_visit]
-        )
+        #: the tables record (:class:`~smc_marl.protocols.ContinuousQTables`)
+        self.tables = ContinuousQTables(values=q, actions=self.action_values, contributions=np.zeros(3), visits=visits)
+        #: the hyperparameters record (:class:`~smc_marl.protocols.ContinuousQHyperparameters`)
+        self.hyperparameters = record(
+            ContinuousQHyperparameters, alpha0=self.alpha0, alpha_decay=self.alpha_decay, gamma=self.gamma,
+            epsilon0=self.epsilon0, epsilon_decay=self.epsilon_decay, per_visit=self.step_size == "visit",
+        )  # fmt: skip
 
     @property
     def values(self):
         """``Q``, shape ``(n_states, n_actions)`` (a view)."""
-        return self._tables[0]
+        return self.tables.values
 
     @property
     def visits(self):
@@ -291,7 +293,7 @@ class ContinuousQLearning(TabularAgent):
         Counted only with ``step_size="visit"`` (the ``N`` of its learning rate), once per update
         in which ``a_k`` contributes (``c_k > 0``); all zero with ``"trial"``.
         """
-        return self._tables[3]
+        return self.tables.visits
 
     @property
     def exploration_rate(self) -> float:

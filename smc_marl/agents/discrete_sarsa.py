@@ -7,12 +7,11 @@ from numba import njit
 
 from .._validation import check_choice, check_int
 from ..kernels import boltzmann_exponentials, cumulative_weights, sarsa_target, select_by_weight, td_update
+from ..protocols import AgentFunctions, SarsaHyperparameters, SarsaTables, record
 from ..schedules import decayed
 from ._tabular import MAX_CHOICES, STEP_SIZES, TabularAgent, check_table_size, schedule_checks
 
-__all__ = ["DiscreteSarsa", "evenly_spaced_actions", "boltzmann_select"]
-
-_ALPHA0, _ALPHA_DECAY, _GAMMA, _TAU0, _TAU_DECAY, _PER_VISIT = range(6)
+__all__ = ["DiscreteSarsa", "evenly_spaced_actions", "boltzmann_select", "SarsaTables", "SarsaHyperparameters"]
 
 
 def evenly_spaced_actions(low, high, n):
@@ -40,31 +39,30 @@ def boltzmann_select(q, tau, u, scratch):
 
 @njit(cache=True)
 def _sarsa_select(tables, hp, n_trials, s, u):
-    q, actions, scratch, visits = tables
-    return boltzmann_select(q[s], decayed(hp[_TAU0], hp[_TAU_DECAY], n_trials), u[0], scratch)
+    return boltzmann_select(tables.values[s], decayed(hp.tau0, hp.tau_decay, n_trials), u[0], tables.scratch)
 
 
 @njit(cache=True)
 def _sarsa_update(tables, hp, n_trials, s, i, reward, s2, i2, terminal, u):
-    q = tables[0]
-    if hp[_PER_VISIT] != 0.0:  # step_size="visit": N counts the earlier updates of (s, a_i)
-        visits = tables[3]
-        alpha = decayed(hp[_ALPHA0], hp[_ALPHA_DECAY], visits[s, i])
+    q = tables.values
+    if hp.per_visit != 0.0:  # step_size="visit": N counts the earlier updates of (s, a_i)
+        visits = tables.visits
+        alpha = decayed(hp.alpha0, hp.alpha_decay, visits[s, i])
         visits[s, i] += 1.0
     else:  # step_size="trial": N counts the trials completed
-        alpha = decayed(hp[_ALPHA0], hp[_ALPHA_DECAY], n_trials)
-    q[s, i] = td_update(q[s, i], sarsa_target(reward, hp[_GAMMA], q[s2, i2], terminal), alpha)
+        alpha = decayed(hp.alpha0, hp.alpha_decay, n_trials)
+    q[s, i] = td_update(q[s, i], sarsa_target(reward, hp.gamma, q[s2, i2], terminal), alpha)
     return i2
 
 
 @njit(cache=True)
 def _sarsa_greedy(tables, s):
-    return np.argmax(tables[0][s])
+    return np.argmax(tables.values[s])
 
 
 @njit(cache=True)
 def _sarsa_action(tables, hp, s, i):
-    return tables[1][i]
+    return tables.actions[i]
 
 
 class DiscreteSarsa(TabularAgent):
@@ -103,12 +101,10 @@ class DiscreteSarsa(TabularAgent):
     action: the highest value (first of ties).
     """
 
-    _select_fn = staticmethod(_sarsa_select)
-    _update_fn = staticmethod(_sarsa_update)
-    _greedy_fn = staticmethod(_sarsa_greedy)
-    _action_fn = staticmethod(_sarsa_action)
+    #: the compiled functions (:mod:`smc_marl.protocols`)
+    functions = AgentFunctions(select=_sarsa_select, update=_sarsa_update, greedy=_sarsa_greedy, action_of=_sarsa_action)
 
-    _constant_tables = (1,)
+    constant_tables = ("actions",)
 
     def __init__(
         self,
@@ -140,14 +136,18 @@ class DiscreteSarsa(TabularAgent):
         self.action_values = evenly_spaced_actions(self.low, self.high, self.n_actions)
         q = np.zeros((self.n_states, self.n_actions))
         visits = np.zeros((self.n_states, self.n_actions))
-        self._tables = (q, self.action_values, np.zeros(self.n_actions), visits)
-        per_visit = 1.0 if self.step_size == "visit" else 0.0
-        self._hp = np.array([self.alpha0, self.alpha_decay, self.gamma, self.tau0, self.tau_decay, per_visit])
+        #: the tables record (:class:`~smc_marl.protocols.SarsaTables`)
+        self.tables = SarsaTables(values=q, actions=self.action_values, scratch=np.zeros(self.n_actions), visits=visits)
+        #: the hyperparameters record (:class:`~smc_marl.protocols.SarsaHyperparameters`)
+        self.hyperparameters = record(
+            SarsaHyperparameters, alpha0=self.alpha0, alpha_decay=self.alpha_decay, gamma=self.gamma,
+            tau0=self.tau0, tau_decay=self.tau_decay, per_visit=self.step_size == "visit",
+        )  # fmt: skip
 
     @property
     def values(self):
         """``Q``, shape ``(n_states, n_actions)``."""
-        return self._tables[0]
+        return self.tables.values
 
     def policy(self, obs):
         """The Boltzmann policy it plays in the cell of ``obs`` at ``tau(N)``: ``(actions, probabilities)``.
@@ -166,4 +166,4 @@ class DiscreteSarsa(TabularAgent):
         Counted only with ``step_size="visit"`` (the ``N`` of its learning rate); all zero with
         ``"trial"``.
         """
-        return self._tables[3]
+        return self.tables.visits

@@ -27,17 +27,11 @@ from ..kernels import (
     uniform_kernel_bounds,
     cell_bounds,
 )
+from ..protocols import AgentFunctions, SMCHyperparameters, SMCTables, record
 from ..schedules import decayed
 from ._tabular import MAX_CHOICES, STEP_SIZES, TabularAgent, check_table_size, schedule_checks
 
-__all__ = ["SMCLearner", "smc_resample_state", "PAPER", "DEFAULTS", "GAMES"]
-
-# slots of the hyperparameter array
-(
-    _ALPHA0, _ALPHA_DECAY, _GAMMA, _TAU0, _TAU_DECAY, _SIGMA, _LITERAL, _PARENT_KERNEL, _LOW, _HIGH,
-    _PER_VISIT, _CHILD_VISITS, _TEMPERING, _ESS_TARGET, _ESS_DECAY, _MIN_VISITS, _UNIFORM_AFTER,
-    _MIN_WIDTH, _INTERPOLATE, _GATE_WEIGHTED, _KEEP_BEST, _ESS_PER_VISIT, _CELLS,
-) = range(23)  # fmt: skip
+__all__ = ["SMCLearner", "smc_resample_state", "PAPER", "DEFAULTS", "GAMES", "SMCTables", "SMCHyperparameters"]
 
 #: the stored tempering solution of a state whose weights are greedy (the solver returns inf)
 _GREEDY_B = 1e300
@@ -197,23 +191,22 @@ def smc_resample_state(
 
 @njit(cache=True)
 def _smc_select(tables, hp, n_trials, s, u):
-    cum = tables[2]
-    return select_by_weight(cum[s], u[0])
+    return select_by_weight(tables.cum_weights[s], u[0])
 
 
 @njit(cache=True)
 def _smc_greedy(tables, s):
-    return np.argmax(tables[1][s])
+    return np.argmax(tables.weights[s])
 
 
 @njit(cache=True)
 def _smc_greedy_value(tables, s):
-    return np.argmax(tables[3][s])
+    return np.argmax(tables.values[s])
 
 
 @njit(cache=True)
 def _smc_action(tables, hp, s, i):
-    return tables[0][s, i]
+    return tables.actions[s, i]
 
 
 @njit(cache=True, inline="always")
@@ -227,46 +220,47 @@ def _minimum(x):
 
 @njit(cache=True)
 def _smc_update(tables, hp, n_trials, s, i, reward, s2, i2, terminal, u):
-    actions, weights, cum, q, scratch, parents, visits, fresh, tempering, state_visits = tables
+    actions, weights, cum, q, scratch = tables.actions, tables.weights, tables.cum_weights, tables.values, tables.scratch
+    visits, fresh, tempering, state_visits = tables.visits, tables.recent_visits, tables.tempering, tables.state_visits
     n = actions.shape[1]
-    if hp[_PER_VISIT] != 0.0:
-        alpha = decayed(hp[_ALPHA0], hp[_ALPHA_DECAY], visits[s, i])
+    if hp.per_visit != 0.0:
+        alpha = decayed(hp.alpha0, hp.alpha_decay, visits[s, i])
     else:
-        alpha = decayed(hp[_ALPHA0], hp[_ALPHA_DECAY], n_trials)
+        alpha = decayed(hp.alpha0, hp.alpha_decay, n_trials)
     # the counts, each kept only where a switch reads it
-    if hp[_PER_VISIT] != 0.0:
+    if hp.per_visit != 0.0:
         visits[s, i] += 1.0
-    if hp[_MIN_VISITS] > 0.0:
+    if hp.resample_min_visits > 0.0:
         fresh[s, i] += 1.0
-    if hp[_ESS_PER_VISIT] != 0.0:
+    if hp.ess_per_visit != 0.0:
         state_visits[s] += 1.0
-    tau = decayed(hp[_TAU0], hp[_TAU_DECAY], n_trials)
+    tau = decayed(hp.tau0, hp.tau_decay, n_trials)
     # critic (Eq. 1)
     old = q[s, i]
-    q[s, i] = td_update(old, sarsa_target(reward, hp[_GAMMA], q[s2, i2], terminal), alpha)
+    q[s, i] = td_update(old, sarsa_target(reward, hp.gamma, q[s2, i2], terminal), alpha)
     # actor: importance weights (Eq. 2)
     w = weights[s]
-    tempered = hp[_TEMPERING] != 0.0
+    tempered = hp.ess_tempering != 0.0
     if tempered:
-        count = state_visits[s] if hp[_ESS_PER_VISIT] != 0.0 else n_trials
-        target = max(1.0, n * decayed(hp[_ESS_TARGET], hp[_ESS_DECAY], count))
+        count = state_visits[s] if hp.ess_per_visit != 0.0 else n_trials
+        target = max(1.0, n * decayed(hp.ess_target, hp.ess_decay, count))
         b = ess_tempered_weights(q[s], target, tempering[s], scratch[0], w)
         tempering[s] = min(b, _GREEDY_B)  # finite (checkpoints hold finite numbers only)
-    elif hp[_LITERAL] != 0.0:
+    elif hp.literal_weights != 0.0:
         dq = scratch[0]
         for j in range(n):
             dq[j] = 0.0
         dq[i] = q[s, i] - old
         importance_weight_update(w, dq, tau)
-    elif hp[_CELLS] != 0.0:
-        cell_boltzmann_weights(actions[s], q[s], tau, hp[_LOW], hp[_HIGH], w)
+    elif hp.cell_weights != 0.0:
+        cell_boltzmann_weights(actions[s], q[s], tau, hp.low, hp.high, w)
     else:
         boltzmann_weights(q[s], tau, w)
     # resampling when N_eff / N < sigma (Eq. 3), and each sample has been updated often enough
-    resampled = effective_sample_size(w) / n < hp[_SIGMA]
-    if resampled and hp[_MIN_VISITS] > 0.0:
+    resampled = effective_sample_size(w) / n < hp.sigma
+    if resampled and hp.resample_min_visits > 0.0:
         for j in range(n):
-            if fresh[s, j] < hp[_MIN_VISITS] and (hp[_GATE_WEIGHTED] == 0.0 or w[j] > 0.0):
+            if fresh[s, j] < hp.resample_min_visits and (hp.weighted_gate == 0.0 or w[j] > 0.0):
                 resampled = False
                 break
     if resampled:
@@ -274,14 +268,14 @@ def _smc_update(tables, hp, n_trials, s, i, reward, s2, i2, terminal, u):
             spread = _maximum(q[s]) - _minimum(q[s])
             tau = spread / b if (b > 0.0 and b < _GREEDY_B and spread > 0.0) else 1.0
         smc_resample_state(
-            actions[s], q[s], w, visits[s], tau, u[0], u[2:], hp[_PARENT_KERNEL] != 0.0, hp[_LOW], hp[_HIGH],
-            scratch, parents, hp[_MIN_WIDTH] * (hp[_HIGH] - hp[_LOW]), hp[_INTERPOLATE] != 0.0,
-            hp[_CHILD_VISITS], hp[_UNIFORM_AFTER] != 0.0, hp[_KEEP_BEST] != 0.0, hp[_CELLS] != 0.0,
+            actions[s], q[s], w, visits[s], tau, u[0], u[2:], hp.parent_kernel != 0.0, hp.low, hp.high,
+            scratch, tables.parents, hp.min_width * (hp.high - hp.low), hp.interpolate_children != 0.0,
+            hp.child_visits, hp.uniform_resampled_weights != 0.0, hp.keep_best != 0.0, hp.cell_weights != 0.0,
         )  # fmt: skip
         for j in range(n):
             fresh[s, j] = 0.0
-        if hp[_CELLS] != 0.0:
-            cell_boltzmann_weights(actions[s], q[s], tau, hp[_LOW], hp[_HIGH], w)
+        if hp.cell_weights != 0.0:
+            cell_boltzmann_weights(actions[s], q[s], tau, hp.low, hp.high, w)
     cumulative_weights(w, cum[s])
     if resampled and (not terminal) and s2 == s:
         i2 = select_by_weight(cum[s], u[1])
@@ -380,6 +374,11 @@ class SMCLearner(TabularAgent):
         The samples of each state (sorted by action), their normalised weights and values.
     visits : ndarray of float64, shape (n_states, N)
         Updates of each sample (the per-visit step sizes' count; kept with ``step_size="visit"`` only).
+    tables : SMCTables
+        All of the above and the work space, the record the compiled functions read
+        (:class:`~smc_marl.protocols.SMCTables`; the engine protocol is :mod:`smc_marl.protocols`).
+    hyperparameters : SMCHyperparameters
+        The settings as the compiled functions read them (:class:`~smc_marl.protocols.SMCHyperparameters`).
 
     Notes
     -----
@@ -468,10 +467,8 @@ class SMCLearner(TabularAgent):
     """
 
     n_select_uniforms = 1
-    _select_fn = staticmethod(_smc_select)
-    _update_fn = staticmethod(_smc_update)
-    _greedy_fn = staticmethod(_smc_greedy)
-    _action_fn = staticmethod(_smc_action)
+    #: the compiled functions (:mod:`smc_marl.protocols`); ``greedy="value"`` replaces ``greedy``
+    functions = AgentFunctions(select=_smc_select, update=_smc_update, greedy=_smc_greedy, action_of=_smc_action)
 
     def __init__(
         self,
@@ -544,43 +541,45 @@ class SMCLearner(TabularAgent):
                 f"weight_update={weight_update!r}"
             )
         if self.greedy == "value":
-            self._greedy_fn = _smc_greedy_value
+            self.functions = SMCLearner.functions._replace(greedy=_smc_greedy_value)
         self.n_update_uniforms = self.n_samples + 2
         n_s, n = self.n_states, self.n_samples
         actions = np.sort(self.low + (self.high - self.low) * self.rng.random((n_s, n)), axis=1)
         weights = np.full((n_s, n), 1.0 / n)
         cum = np.cumsum(weights, axis=1)
         values = np.zeros((n_s, n))
-        self._tables = (
-            actions, weights, cum, values, np.zeros((5, n)), np.zeros(n, dtype=np.int64),
-            np.zeros((n_s, n)), np.zeros((n_s, n)), np.zeros(n_s), np.zeros(n_s),
+        #: the tables record (:class:`~smc_marl.protocols.SMCTables`)
+        self.tables = SMCTables(
+            actions=actions, weights=weights, cum_weights=cum, values=values, scratch=np.zeros((5, n)),
+            parents=np.zeros(n, dtype=np.int64), visits=np.zeros((n_s, n)), recent_visits=np.zeros((n_s, n)),
+            tempering=np.zeros(n_s), state_visits=np.zeros(n_s),
         )  # fmt: skip
-        self._hp = np.array(
-            [
-                self.alpha0,
-                self.alpha_decay,
-                self.gamma,
-                self.tau0,
-                self.tau_decay,
-                self.sigma,
-                1.0 if self.weight_update == "literal" else 0.0,
-                1.0 if self.move_kernel == "parent" else 0.0,
-                self.low,
-                self.high,
-                1.0 if self.step_size == "visit" else 0.0,
-                self.child_visits,
-                1.0 if self.temperature == "ess" else 0.0,
-                self.ess_target,
-                self.ess_decay,
-                float(self.resample_min_visits),
-                1.0 if self.resampled_weights == "uniform" else 0.0,
-                self.min_width,
-                1.0 if self.child_value == "interpolate" else 0.0,
-                1.0 if self.resample_gate == "weighted" else 0.0,
-                1.0 if self.keep_best else 0.0,
-                1.0 if self.ess_schedule == "visit" else 0.0,
-                1.0 if self.weight_measure == "cells" else 0.0,
-            ]
+        #: the hyperparameters record (:class:`~smc_marl.protocols.SMCHyperparameters`)
+        self.hyperparameters = record(
+            SMCHyperparameters,
+            alpha0=self.alpha0,
+            alpha_decay=self.alpha_decay,
+            gamma=self.gamma,
+            tau0=self.tau0,
+            tau_decay=self.tau_decay,
+            sigma=self.sigma,
+            literal_weights=self.weight_update == "literal",
+            parent_kernel=self.move_kernel == "parent",
+            low=self.low,
+            high=self.high,
+            per_visit=self.step_size == "visit",
+            child_visits=self.child_visits,
+            ess_tempering=self.temperature == "ess",
+            ess_target=self.ess_target,
+            ess_decay=self.ess_decay,
+            resample_min_visits=self.resample_min_visits,
+            uniform_resampled_weights=self.resampled_weights == "uniform",
+            min_width=self.min_width,
+            interpolate_children=self.child_value == "interpolate",
+            weighted_gate=self.resample_gate == "weighted",
+            keep_best=self.keep_best,
+            ess_per_visit=self.ess_schedule == "visit",
+            cell_weights=self.weight_measure == "cells",
         )
 
     @classmethod
@@ -607,20 +606,20 @@ class SMCLearner(TabularAgent):
 
     @property
     def actions(self):
-        return self._tables[0]
+        return self.tables.actions
 
     @property
     def weights(self):
-        return self._tables[1]
+        return self.tables.weights
 
     @property
     def values(self):
-        return self._tables[3]
+        return self.tables.values
 
     @property
     def visits(self):
         """Updates of each sample since it was drawn (scaled by ``child_visits`` at a resampling; counted with ``step_size="visit"``), shape (n_states, N)."""
-        return self._tables[6]
+        return self.tables.visits
 
     def current_temperature(self, obs=None) -> float:
         """The temperature now: ``tau(N)`` with ``temperature="schedule"``; with ``"ess"``, that of the
@@ -631,14 +630,14 @@ class SMCLearner(TabularAgent):
             raise ValueError("with temperature='ess' each cell has its own temperature: pass obs")
         s = self.discretizer(obs)
         q = self.values[s]
-        b = float(self._tables[8][s])
+        b = float(self.tables.tempering[s])
         spread = float(q.max() - q.min())
         if b == 0.0 or spread == 0.0:
             return float("inf")
         return 0.0 if b >= _GREEDY_B else spread / b
 
-    def _table_problems(self):
-        a, w, cum = self.actions, self.weights, self._tables[2]
+    def table_problems(self):
+        a, w, cum = self.actions, self.weights, self.tables.cum_weights
         out = []
         if np.any(a < self.low) or np.any(a > self.high):
             out.append(f"sample actions must lie in [{self.low}, {self.high}]")
@@ -648,8 +647,10 @@ class SMCLearner(TabularAgent):
             out.append("each state's weights must be >= 0 and sum to 1")
         elif np.any(np.abs(cum - np.cumsum(w, axis=1)) > 1e-9):
             out.append("the cumulative weights disagree with the weights")
-        for k, name in ((6, "visit counts"), (7, "fresh counts"), (8, "tempering exponents"), (9, "state visits")):
-            if np.any(self._tables[k] < 0):
+        t = self.tables
+        for table, name in ((t.visits, "visit counts"), (t.recent_visits, "fresh counts"),
+                            (t.tempering, "tempering exponents"), (t.state_visits, "state visits")):  # fmt: skip
+            if np.any(table < 0):
                 out.append(f"{name} must be >= 0")
         return out
 

@@ -9,13 +9,12 @@ from numba import njit
 
 from .._validation import check_choice, check_int, check_real
 from ..kernels import sarsa_target, td_update
+from ..protocols import AgentFunctions, SarsaHyperparameters, TileCodingTables, record
 from ..schedules import decayed
 from ._tabular import MAX_CHOICES, STEP_SIZES, TabularAgent, check_table_size, schedule_checks
 from .discrete_sarsa import boltzmann_select, evenly_spaced_actions
 
-__all__ = ["TileCodingSarsa", "tile_indices"]
-
-_ALPHA0, _ALPHA_DECAY, _GAMMA, _TAU0, _TAU_DECAY, _PER_VISIT = range(6)
+__all__ = ["TileCodingSarsa", "tile_indices", "TileCodingTables"]
 
 
 @njit(cache=True, inline="always")
@@ -79,8 +78,8 @@ def tile_value(theta_s, tiles):
 
 @njit(cache=True, inline="always")
 def _state_values(tables, s):
-    """``Q(s, a_i)`` for every candidate ``a_i``, written into the ``qbuf`` scratch array."""
-    theta, candidates, tiles_of, qbuf, wbuf, visits = tables
+    """``Q(s, a_i)`` for every candidate ``a_i``, written into the ``candidate_values`` scratch array."""
+    theta, tiles_of, qbuf = tables.tile_weights, tables.tiles, tables.candidate_values
     for i in range(tiles_of.shape[0]):
         qbuf[i] = tile_value(theta[s], tiles_of[i])
     return qbuf
@@ -89,22 +88,22 @@ def _state_values(tables, s):
 @njit(cache=True)
 def _tc_select(tables, hp, n_trials, s, u):
     q = _state_values(tables, s)
-    return boltzmann_select(q, decayed(hp[_TAU0], hp[_TAU_DECAY], n_trials), u[0], tables[4])
+    return boltzmann_select(q, decayed(hp.tau0, hp.tau_decay, n_trials), u[0], tables.scratch)
 
 
 @njit(cache=True)
 def _tc_update(tables, hp, n_trials, s, i, reward, s2, i2, terminal, u):
-    theta, candidates, tiles_of, qbuf, wbuf, visits = tables
+    theta, tiles_of, visits = tables.tile_weights, tables.tiles, tables.visits
     m = tiles_of.shape[1]
-    if hp[_PER_VISIT] != 0.0:  # step_size="visit": N counts the earlier updates of (s, candidate i)
-        alpha = decayed(hp[_ALPHA0], hp[_ALPHA_DECAY], visits[s, i])
+    if hp.per_visit != 0.0:  # step_size="visit": N counts the earlier updates of (s, candidate i)
+        alpha = decayed(hp.alpha0, hp.alpha_decay, visits[s, i])
         visits[s, i] += 1.0
     else:  # step_size="trial": N counts the trials completed
-        alpha = decayed(hp[_ALPHA0], hp[_ALPHA_DECAY], n_trials)
+        alpha = decayed(hp.alpha0, hp.alpha_decay, n_trials)
     old = tile_value(theta[s], tiles_of[i])
     next_value = 0.0 if terminal else tile_value(theta[s2], tiles_of[i2])
     # Eq. 1 on Q(s, a); the change alpha (u - Q) is shared equally by the m active tiles
-    step = (td_update(old, sarsa_target(reward, hp[_GAMMA], next_value, terminal), alpha) - old) / m
+    step = (td_update(old, sarsa_target(reward, hp.gamma, next_value, terminal), alpha) - old) / m
     for k in range(m):
         theta[s, k, tiles_of[i, k]] += step
     return i2
@@ -117,7 +116,7 @@ def _tc_greedy(tables, s):
 
 @njit(cache=True)
 def _tc_action(tables, hp, s, i):
-    return tables[1][i]
+    return tables.candidates[i]
 
 
 class TileCodingSarsa(TabularAgent):
@@ -204,12 +203,10 @@ class TileCodingSarsa(TabularAgent):
 
     n_select_uniforms = 1
     n_update_uniforms = 0
-    _select_fn = staticmethod(_tc_select)
-    _update_fn = staticmethod(_tc_update)
-    _greedy_fn = staticmethod(_tc_greedy)
-    _action_fn = staticmethod(_tc_action)
+    #: the compiled functions (:mod:`smc_marl.protocols`)
+    functions = AgentFunctions(select=_tc_select, update=_tc_update, greedy=_tc_greedy, action_of=_tc_action)
 
-    _constant_tables = (1, 2)
+    constant_tables = ("candidates", "tiles")
 
     def __init__(
         self,
@@ -257,9 +254,16 @@ class TileCodingSarsa(TabularAgent):
         self.tiles = tiles
         theta = np.zeros((self.n_states, m, self.n_tiles))
         visits = np.zeros((self.n_states, n))
-        self._tables = (theta, self.candidates, tiles, np.zeros(n), np.zeros(n), visits)
-        per_visit = 1.0 if self.step_size == "visit" else 0.0
-        self._hp = np.array([self.alpha0, self.alpha_decay, self.gamma, self.tau0, self.tau_decay, per_visit])
+        #: the tables record (:class:`~smc_marl.protocols.TileCodingTables`)
+        self.tables = TileCodingTables(
+            tile_weights=theta, candidates=self.candidates, tiles=tiles, candidate_values=np.zeros(n),
+            scratch=np.zeros(n), visits=visits,
+        )  # fmt: skip
+        #: the hyperparameters record (:class:`~smc_marl.protocols.SarsaHyperparameters`)
+        self.hyperparameters = record(
+            SarsaHyperparameters, alpha0=self.alpha0, alpha_decay=self.alpha_decay, gamma=self.gamma,
+            tau0=self.tau0, tau_decay=self.tau_decay, per_visit=self.step_size == "visit",
+        )  # fmt: skip
 
     @property
     def n_choices(self) -> int:
@@ -269,7 +273,7 @@ class TileCodingSarsa(TabularAgent):
     @property
     def weights(self):
         """The tile weights ``theta``, shape ``(n_states, n_tilings, n_tiles)`` (a view)."""
-        return self._tables[0]
+        return self.tables.tile_weights
 
     @property
     def visits(self):
@@ -278,12 +282,12 @@ class TileCodingSarsa(TabularAgent):
         Counted only with ``step_size="visit"`` (the ``N`` of its learning rate); all zero with
         ``"trial"``.
         """
-        return self._tables[5]
+        return self.tables.visits
 
     @property
     def values(self):
         """``Q(s, a_i)`` of every state and candidate, shape ``(n_states, n_cells)`` (a new array)."""
-        theta = self._tables[0]
+        theta = self.tables.tile_weights
         k = np.arange(self.n_tilings)
         return theta[:, k[None, :], self.tiles].sum(axis=2)
 
@@ -295,7 +299,7 @@ class TileCodingSarsa(TabularAgent):
             raise ValueError(f"action must be finite, got {action!r}")
         out = np.empty(self.n_tilings, dtype=np.int64)
         tile_indices(a, self.low, self.resolution, self.n_cells, self.n_tilings, out)
-        return float(tile_value(self._tables[0][s], out))
+        return float(tile_value(self.tables.tile_weights[s], out))
 
     @property
     def temperature(self) -> float:

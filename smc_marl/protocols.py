@@ -1,0 +1,286 @@
+"""The agent side of the engine protocol: what an agent gives the compiled engine, in one place.
+
+The PettingZoo/Gymnasium path (:meth:`~smc_marl.agents._tabular.TabularAgent.act` and
+:meth:`~smc_marl.agents._tabular.TabularAgent.learn`, one step at a time) and the compiled engine
+(:func:`smc_marl.engine.run`, :func:`smc_marl.engine.run_multi`, whole episodes in one numba loop)
+call the *same* four compiled functions of an agent on the *same* records; the env side of the
+protocol (:class:`~envs.engine_protocol.EngineEnv`, :class:`~envs.engine_protocol.MultiEngineEnv`)
+is in :mod:`envs.engine_protocol`. An agent offers the engine these public attributes
+(:class:`EngineAgent`):
+
+``functions`` : :class:`AgentFunctions`
+    Its four compiled functions (``numba.njit``), a class attribute (an instance may replace one,
+    as ``SMCLearner(greedy="value")`` does with ``greedy``).
+``tables`` : a tables record
+    Everything the agent learns and the work space its functions need, numpy arrays in a
+    ``typing.NamedTuple`` (:class:`SMCTables`, :class:`SarsaTables`, :class:`TileCodingTables`,
+    :class:`ContinuousQTables`). The record is built once; its arrays are changed in place only
+    (by the functions, and by a checkpoint's load), never replaced.
+``hyperparameters`` : a hyperparameters record
+    The numbers and switches the functions read, a ``typing.NamedTuple`` of Python floats, a switch
+    ``1.0`` (on) or ``0.0`` (:class:`SMCHyperparameters`, :class:`SarsaHyperparameters`,
+    :class:`ContinuousQHyperparameters`), built from the constructor's keywords (:func:`record`).
+``counters`` : ndarray of int64, shape (1,)
+    ``counters[0]``: trials (episodes) completed, the ``N`` of Table 2's schedules; the engine adds
+    one at the end of each learning episode.
+``n_select_uniforms``, ``n_update_uniforms`` : int
+    How many uniform numbers in ``[0, 1)`` each call of ``select`` and ``update`` receives (the
+    same count at every call, so that both paths consume the generator identically).
+``rng`` : numpy.random.Generator
+    The agent's generator; the engine draws the uniforms from it (``rng.random()`` one at a time,
+    the same numbers as ``rng.random(n)``).
+``discretizer`` : :class:`~smc_marl.discretization.StateDiscretizer`
+    Its observation grid (``low``, ``high``, ``n_intervals``): the engine computes the state index
+    ``s`` with the same :func:`~smc_marl.discretization.grid_index`.
+``low``, ``high`` : float
+    The action bounds (the engine checks them against the env's).
+``end_episode()`` and ``episode_state``
+    How the engine hands back the episode state: a learning step in progress is the pair
+    ``(s_t, index of a_t)`` chosen by ``act`` and the pair ``(s_{t+1}, index of a_{t+1})`` chosen
+    by ``learn`` (:class:`EpisodeState`); the engine runs whole episodes, so after a run it calls
+    ``agent.end_episode()``, which clears both. Checkpoints read and restore ``episode_state``.
+
+With the same seeds both paths then give bit-identical returns, tables and generator states
+(``tests/test_engine.py``, ``tests/test_engine_multi.py``).
+
+The records are numba-compatible: the compiled functions read ``tables.weights`` and
+``hp.alpha0`` (attribute access on a ``NamedTuple``), and the engine for several agents passes
+``tuple(a.tables for a in agents)`` and indexes it with a run-time ``k``, which numba allows
+because all the agents' records have one numba type (one class, and arrays of the same dtypes and
+dimensions; :func:`record` makes every hyperparameter a float). The hyperparameters are all floats,
+switches included, so that their record is a homogeneous tuple: with a ``bool`` field (numba's
+booleans are a bit in a register and a byte in memory) the engine for several agents ran about 40%
+slower on two boats. The record classes are defined here, at module level, so that numba's on-disk
+cache can name them.
+"""
+
+import typing
+from typing import NamedTuple, Optional, Tuple
+
+import numpy as np
+
+__all__ = [
+    "AgentFunctions",
+    "EpisodeState",
+    "EngineAgent",
+    "SMCTables",
+    "SMCHyperparameters",
+    "SarsaTables",
+    "SarsaHyperparameters",
+    "TileCodingTables",
+    "ContinuousQTables",
+    "ContinuousQHyperparameters",
+    "record",
+]
+
+
+class AgentFunctions(NamedTuple):
+    """An agent's four compiled functions (``numba.njit``), called by both paths.
+
+    In every signature ``tables`` is the agent's tables record, ``hp`` its hyperparameters record,
+    ``n_trials`` (int64) the trials completed (``counters[0]``), ``s`` and ``s2`` state indices in
+    ``[0, n_states)``, ``i`` and ``i2`` indices of a choice (sample, discrete action, candidate) in
+    ``[0, n_choices)``, ``u`` a float64 array of uniforms in ``[0, 1)``.
+    """
+
+    #: ``select(tables, hp, n_trials, s, u) -> i``: draw the choice in state ``s`` with
+    #: ``u`` of length ``n_select_uniforms``; changes no table.
+    select: typing.Callable
+    #: ``update(tables, hp, n_trials, s, i, reward, s2, i2, terminal, u) -> i2``: learn from the
+    #: transition ``(s, i) -> reward, s2`` whose next choice ``i2`` was drawn by ``select`` in
+    #: ``s2`` (unused when ``terminal``), with ``u`` of length ``n_update_uniforms``; returns the
+    #: next choice, ``i2`` or a new draw when the update changed the choices of ``s2`` (an SMC
+    #: resampling of ``s2 = s``).
+    update: typing.Callable
+    #: ``greedy(tables, s) -> i``: the evaluation choice (no draw, no learning).
+    greedy: typing.Callable
+    #: ``action_of(tables, hp, s, i) -> float``: the action executed for choice ``i`` in ``s``.
+    action_of: typing.Callable
+
+
+class EpisodeState(NamedTuple):
+    """The learning step in progress (``agent.episode_state``); ``None`` where there is none."""
+
+    #: ``(s_t, i_t)``: the state and choice of the last ``act``, waiting for its ``learn``.
+    current: Optional[Tuple[int, int]]
+    #: ``(s_{t+1}, i_{t+1})``: the next choice, drawn by the last ``learn``, that the next ``act``
+    #: in ``s_{t+1}`` executes.
+    pending: Optional[Tuple[int, int]]
+
+
+@typing.runtime_checkable
+class EngineAgent(typing.Protocol):
+    """What the engine and the checkpoints read of an agent (see the module's notes)."""
+
+    functions: AgentFunctions
+    tables: tuple
+    hyperparameters: tuple
+    counters: np.ndarray
+    n_select_uniforms: int
+    n_update_uniforms: int
+    rng: np.random.Generator
+    low: float
+    high: float
+
+    @property
+    def episode_state(self) -> EpisodeState: ...
+
+    def end_episode(self) -> None: ...
+
+
+# --------------------------------------------------------------------------------------------------
+# Tables (N = the choices per state; every float array is float64, every int array int64)
+# --------------------------------------------------------------------------------------------------
+
+
+class SMCTables(NamedTuple):
+    """:class:`~smc_marl.agents.smc.SMCLearner`'s tables: the particles of every state (Sec. 3)."""
+
+    #: ``A(s)``: the sampled actions of each state, sorted, shape (n_states, N).
+    actions: np.ndarray
+    #: ``W(s)``: their normalised importance weights, shape (n_states, N).
+    weights: np.ndarray
+    #: The running sums of ``W(s)``, searched by the action selection, shape (n_states, N).
+    cum_weights: np.ndarray
+    #: ``Q(s, a_i)``: the critic's value of each sample, shape (n_states, N).
+    values: np.ndarray
+    #: Work space of a resampling, shape (5, N).
+    scratch: np.ndarray
+    #: Work space: the parent of each child of a resampling, int64, shape (N,).
+    parents: np.ndarray
+    #: Updates of each sample (the per-visit step sizes; children get ``child_visits`` times their
+    #: parent's), shape (n_states, N).
+    visits: np.ndarray
+    #: Updates of each sample since its state's last resampling (``resample_min_visits``'s gate),
+    #: shape (n_states, N).
+    recent_visits: np.ndarray
+    #: The tempering exponent of each state's last update (``temperature="ess"``), shape (n_states,).
+    tempering: np.ndarray
+    #: Updates of each state (``ess_schedule="visit"``), shape (n_states,).
+    state_visits: np.ndarray
+
+
+class SarsaTables(NamedTuple):
+    """:class:`~smc_marl.agents.discrete_sarsa.DiscreteSarsa`'s tables."""
+
+    #: ``Q(s, a_i)``, shape (n_states, n_actions).
+    values: np.ndarray
+    #: The discrete actions ``a_1 .. a_n`` (fixed by the hyperparameters), shape (n_actions,).
+    actions: np.ndarray
+    #: Work space of the Boltzmann draw, shape (n_actions,).
+    scratch: np.ndarray
+    #: Updates of each pair ``(s, a_i)`` (``step_size="visit"``), shape (n_states, n_actions).
+    visits: np.ndarray
+
+
+class TileCodingTables(NamedTuple):
+    """:class:`~smc_marl.agents.tile_coding.TileCodingSarsa`'s tables."""
+
+    #: ``theta[s, k, t]``: the weight of tile ``t`` of tiling ``k`` in state ``s``, shape
+    #: (n_states, n_tilings, n_tiles).
+    tile_weights: np.ndarray
+    #: The candidate actions, centres of the cells (fixed), shape (n_cells,).
+    candidates: np.ndarray
+    #: ``tiles[i, k]``: the tile of candidate ``i`` in tiling ``k`` (fixed), int64, shape
+    #: (n_cells, n_tilings).
+    tiles: np.ndarray
+    #: Work space: ``Q(s, a_i)`` of every candidate of one state, shape (n_cells,).
+    candidate_values: np.ndarray
+    #: Work space of the Boltzmann draw, shape (n_cells,).
+    scratch: np.ndarray
+    #: Updates of each pair (state, candidate) (``step_size="visit"``), shape (n_states, n_cells).
+    visits: np.ndarray
+
+
+class ContinuousQTables(NamedTuple):
+    """:class:`~smc_marl.agents.continuous_q.ContinuousQLearning`'s tables."""
+
+    #: ``Q(s, a_k)`` of the discrete actions, shape (n_states, n_actions).
+    values: np.ndarray
+    #: The discrete actions ``a_1 .. a_n`` (fixed by the hyperparameters), shape (n_actions,).
+    actions: np.ndarray
+    #: Work space: the contributions ``c_{j-1}, c_j, c_{j+1}``, shape (3,).
+    contributions: np.ndarray
+    #: Updates of each pair ``(s, a_k)`` (``step_size="visit"``), shape (n_states, n_actions).
+    visits: np.ndarray
+
+
+# --------------------------------------------------------------------------------------------------
+# Hyperparameters (every field a Python float; a switch is 1.0 when on, else 0.0: see ``record``)
+# --------------------------------------------------------------------------------------------------
+
+
+class SMCHyperparameters(NamedTuple):
+    """:class:`~smc_marl.agents.smc.SMCLearner`'s hyperparameters (its keywords; the switches as 1.0 or 0.0)."""
+
+    alpha0: float
+    alpha_decay: float
+    gamma: float
+    tau0: float
+    tau_decay: float
+    #: the resampling threshold on ``N_eff / N``
+    sigma: float
+    #: ``weight_update="literal"`` (Eq. 2)
+    literal_weights: float
+    #: ``move_kernel="parent"``
+    parent_kernel: float
+    #: the action bounds
+    low: float
+    high: float
+    #: ``step_size="visit"``
+    per_visit: float
+    child_visits: float
+    #: ``temperature="ess"``
+    ess_tempering: float
+    ess_target: float
+    ess_decay: float
+    #: ``resample_min_visits`` (a float: it is compared with the float64 counts)
+    resample_min_visits: float
+    #: ``resampled_weights="uniform"``
+    uniform_resampled_weights: float
+    #: the minimum kernel width, a fraction of ``high - low``
+    min_width: float
+    #: ``child_value="interpolate"``
+    interpolate_children: float
+    #: ``resample_gate="weighted"``
+    weighted_gate: float
+    keep_best: float
+    #: ``ess_schedule="visit"``
+    ess_per_visit: float
+    #: ``weight_measure="cells"``
+    cell_weights: float
+
+
+class SarsaHyperparameters(NamedTuple):
+    """The hyperparameters of :class:`~smc_marl.agents.discrete_sarsa.DiscreteSarsa` and
+    :class:`~smc_marl.agents.tile_coding.TileCodingSarsa`."""
+
+    alpha0: float
+    alpha_decay: float
+    gamma: float
+    tau0: float
+    tau_decay: float
+    #: ``step_size="visit"``
+    per_visit: float
+
+
+class ContinuousQHyperparameters(NamedTuple):
+    """:class:`~smc_marl.agents.continuous_q.ContinuousQLearning`'s hyperparameters."""
+
+    alpha0: float
+    alpha_decay: float
+    gamma: float
+    epsilon0: float
+    epsilon_decay: float
+    #: ``step_size="visit"``
+    per_visit: float
+
+
+def record(cls, **fields):
+    """``cls(**fields)`` with every field converted to its annotated type (``float``; a switch given as a bool becomes 1.0 or 0.0).
+
+    The engine for several agents needs all their records to have one numba type, which a
+    hyperparameter given as an ``int`` in one agent and a ``float`` in another would break.
+    """
+    hints = typing.get_type_hints(cls)
+    return cls(**{name: hints[name](value) for name, value in fields.items()})
