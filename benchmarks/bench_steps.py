@@ -84,7 +84,7 @@ ENV_SEED = 2
 
 
 @njit
-def _counting_step(state, action, params):
+def _counting_step(state, action, params, u):
     t0 = state[boat_v0.S_T]
     reward, terminated, truncated = boat_v0.boat_decision_step(state, action, params)
     params[params.shape[0] - 1] += state[boat_v0.S_T] - t0

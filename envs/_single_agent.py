@@ -14,8 +14,9 @@ A simulator has
 * ``reset(np_random, options)``, returning ``(observation, info)``;
 * ``check_action(action, who)``, returning the checked (clipped) action or raising ``ValueError``
   (``who`` names the actor in the message);
-* ``step(action)`` with a checked action, returning ``(observation, reward, terminated, truncated,
-  info)`` (``RuntimeError`` once the episode is over);
+* ``step(action, np_random)`` with a checked action and the env's generator (from which a step
+  draws its uniforms, as the engine protocol's ``n_step_uniforms``), returning ``(observation,
+  reward, terminated, truncated, info)`` (``RuntimeError`` once the episode is over);
 * ``render()``, the ``rgb_array`` frame or None.
 """
 
@@ -144,7 +145,7 @@ class SingleAgentParallelEnv(ParallelEnv):
         if agent not in actions:
             raise ValueError(f"actions has no entry for agent {agent!r}")
         action = self._sim.check_action(actions[agent], f"agent {agent!r}")
-        obs, reward, terminated, truncated, info = self._sim.step(action)
+        obs, reward, terminated, truncated, info = self._sim.step(action, self.np_random)
         if terminated or truncated:
             self.agents = []
         return {agent: obs}, {agent: reward}, {agent: terminated}, {agent: truncated}, {agent: info}
@@ -197,7 +198,7 @@ class SingleAgentGymEnv(gymnasium.Env):
         ``action`` is a finite scalar or shape-``(1,)`` array, clipped to the action space; otherwise
         ``ValueError``. Stepping after the episode ended (or before ``reset``) raises ``RuntimeError``.
         """
-        return self._sim.step(self._sim.check_action(action, self._action_owner))
+        return self._sim.step(self._sim.check_action(action, self._action_owner), self.np_random)
 
     def render(self):
         """As the ParallelEnv's ``render``."""

@@ -20,9 +20,9 @@ float64 arrays, shared by the environment classes and the compiled engine (:mod:
 - :func:`make_bandit_params` validates every argument and packs it into a float64 array (slots
   ``P_*``);
 - a state is a float64 array of shape ``(STATE_SIZE,)`` (slots ``S_*``); it holds the episode's
-  noise ``z``, drawn at reset from the reset's one uniform (Box-Muller on a counter-based generator
-  keyed by that uniform, :func:`envs.minigolf_v0.counter_uniform`), so that the engine, which gives an env one
-  uniform per episode and nothing per step, replays the very same rewards;
+  noise ``z``, made at reset from the reset's one uniform (:func:`episode_noise`, the standard
+  normal quantile), so that the engine, which gives the env's ``reset`` the same uniform, replays
+  the very same rewards;
 - :func:`reward_function` (the pure shape ``f``), :func:`episode_noise`, :func:`bandit_reset`,
   :func:`bandit_step` and :func:`bandit_observe` are the kernels. None allocates (the engine
   compiles copies of them without numba's runtime).
@@ -51,7 +51,7 @@ from envs._checks import check_action
 
 from envs._single_agent import SingleAgentGymEnv, SingleAgentParallelEnv
 from envs._tail import aec_env_fn, gymnasium_register_fn
-from envs.minigolf_v0 import counter_uniform, key_of_uniform  # the counter-based generator of the noise
+from envs._random import open_uniform, standard_normal_quantile
 
 __all__ = [
     "TASKS",
@@ -73,7 +73,6 @@ __all__ = [
     "P_WIDTH",
     "N_PARAMS",
     "S_Z",
-    "S_KEY",
     "S_STEPS",
     "S_ACTION",
     "S_F",
@@ -85,8 +84,6 @@ __all__ = [
     "optimum",
     "mean_reward",
     "grid_optimum",
-    "counter_uniform",
-    "key_of_uniform",
     "reward_function",
     "episode_noise",
     "bandit_reset",
@@ -151,11 +148,10 @@ N_PARAMS = 7
 
 # Slots of the state array.
 S_Z = 0  #: the episode's standard normal noise draw
-S_KEY = 1  #: key of the noise generator (an integer in [0, 2**53), exact in float64)
-S_STEPS = 2  #: steps so far in the episode (0 or 1)
-S_ACTION = 3  #: the last (clipped) action, 0 before the step
-S_F = 4  #: f of the last action, 0 before the step
-STATE_SIZE = 5
+S_STEPS = 1  #: steps so far in the episode (0 or 1)
+S_ACTION = 2  #: the last (clipped) action, 0 before the step
+S_F = 3  #: f of the last action, 0 before the step
+STATE_SIZE = 4
 
 _RANGE_LIMIT = 1e6
 
@@ -331,22 +327,19 @@ def reward_function(task, a, a_star, width, low, high):
 
 
 @njit(cache=True)
-def episode_noise(key):
-    """The episode's standard normal ``z`` from the noise key: Box-Muller on draws 0 and 1 of the stream,
-    ``z = sqrt(-2 ln(1 - u1)) cos(2 pi u2)`` (finite: ``1 - u1`` is in ``(0, 1]``)."""
-    u1 = counter_uniform(key, 0.0)
-    u2 = counter_uniform(key, 1.0)
-    return math.sqrt(-2.0 * math.log(1.0 - u1)) * math.cos(2.0 * math.pi * u2)
+def episode_noise(u):
+    """The episode's standard normal ``z`` from the reset's uniform ``u`` in ``[0, 1)``, by inversion:
+    ``z = Phi^-1(open_uniform(u))`` (:mod:`envs._random`; finite, ``|z| < 8.3``)."""
+    return standard_normal_quantile(open_uniform(u))
 
 
 @njit(cache=True)
-def bandit_reset(state, key, params):
-    """Start an episode with noise key ``key``, in place: ``z = episode_noise(key)``, no step yet.
+def bandit_reset(state, z, params):
+    """Start an episode with noise ``z``, in place, no step yet.
 
     ``params`` is unused (kept for the common kernel signature).
     """
-    state[S_Z] = episode_noise(key)
-    state[S_KEY] = key
+    state[S_Z] = z
     state[S_STEPS] = 0.0
     state[S_ACTION] = 0.0
     state[S_F] = 0.0
@@ -388,9 +381,15 @@ def bandit_step(state, action, params):
 
 @njit(cache=True)
 def bandit_engine_reset(state, params, aux, u):
-    """The env's ``reset`` from its one uniform ``u``: :func:`bandit_reset` with key
-    :func:`key_of_uniform` ``(u)``. ``aux`` is unused."""
-    bandit_reset(state, key_of_uniform(u), params)
+    """The env's ``reset`` from its one uniform ``u``: :func:`bandit_reset` with noise
+    :func:`episode_noise` ``(u)``. ``aux`` is unused."""
+    bandit_reset(state, episode_noise(u), params)
+
+
+@njit(cache=True)
+def bandit_engine_step(state, action, params, u):
+    """:func:`bandit_step`, as the engine calls a step (the bandit draws no random numbers: ``u`` is empty)."""
+    return bandit_step(state, action, params)
 
 
 @njit(cache=True)
@@ -405,7 +404,7 @@ def engine_env(**params):
     a0 = e.possible_agents[0]
     return EngineEnv(
         reset=bandit_engine_reset,
-        step=bandit_step,
+        step=bandit_engine_step,
         observe=bandit_observe,
         params=make_bandit_params(**params),
         aux=np.zeros(1),
@@ -454,7 +453,7 @@ class _BanditSim:
         """``action`` (scalar or shape ``(1,)``, finite) as a float clipped to ``[low, high]``."""
         return check_action(action, who, self.params[P_LOW], self.params[P_HIGH])
 
-    def step(self, a):
+    def step(self, a, np_random):  # the noise was drawn at reset
         """The one step with the (checked) action ``a``: obs, reward, terminated, truncated, info."""
         if not self.running:
             raise RuntimeError("the episode is over (or never started): call reset() before step()")
@@ -523,9 +522,9 @@ _DOC_COMMON = r"""
     0.653, 0.914, 0.985`` (``grid_optimum``), and on ``"two_peaks"`` the grids of 5 to 20 actions
     prefer the broad peak.
 
-    The noise comes from a counter-based generator (SplitMix64, Box-Muller) keyed by the 53 random
-    bits of the one uniform ``reset`` draws from ``self.np_random``, so that a seed fixes every
-    episode's ``z`` and the compiled engine (``engine_env``) gives bit-identical rewards.
+    The noise ``z`` is the standard normal quantile of the one uniform ``reset`` draws from
+    ``self.np_random``, so that a seed fixes every episode's ``z`` and the compiled engine
+    (``engine_env``) gives bit-identical rewards.
 
     ## Action Space
 
@@ -565,7 +564,9 @@ _DOC_COMMON = r"""
 
     ## Version History
 
-    * v0: Initial version.
+    * v0: Initial version. (Before the engine protocol's uniforms were made normal by
+      :mod:`envs._random`, ``z`` came from Box-Muller on a counter-based SplitMix64 stream keyed by
+      the reset's uniform: the same distribution, other draws.)
 """
 
 

@@ -774,7 +774,7 @@ class _BoatSim:
         """``action`` (scalar or shape ``(1,)``, finite) as a float clipped to ``[-90, 90]``."""
         return check_action(action, who, -U_MAX, U_MAX)
 
-    def step(self, u):
+    def step(self, u, np_random):  # the boat draws nothing per step
         """One decision with the (checked) direction ``u``: obs, reward, terminated, truncated, info."""
         if not self.running:
             raise RuntimeError("the episode is over (or never started): call reset() before step()")
@@ -980,6 +980,12 @@ def boat_engine_reset(state, params, start_points, u):
 
 
 @njit(cache=True)
+def boat_engine_step(state, U, params, u):
+    """:func:`boat_decision_step`, as the engine calls a step (the boat draws no random numbers: ``u`` is empty)."""
+    return boat_decision_step(state, U, params)
+
+
+@njit(cache=True)
 def boat_observe(state, obs):
     """The observation ``(x, y)`` of ``state`` written into ``obs``."""
     obs[0] = state[S_X]
@@ -992,7 +998,7 @@ def engine_env(start_points=None, **params):
     a0 = e.possible_agents[0]
     return EngineEnv(
         reset=boat_engine_reset,
-        step=boat_decision_step,
+        step=boat_engine_step,
         observe=boat_observe,
         params=make_boat_params(**params),
         aux=make_start_points(start_points),

@@ -1060,11 +1060,12 @@ def games_engine_reset(state, params, aux, u):
 
 
 @njit(cache=True)
-def games_engine_step(state, actions, live, params, aux, rewards, terminated, truncated):
+def games_engine_step(state, actions, live, params, aux, rewards, terminated, truncated, u):
     """One round, as ``ContinuousGameEnv.step``: clip, :func:`game_payoff`, scale, count, truncate.
 
     Each action is clipped to its box as ``min(max(a, low), high)`` in Python (the env's
-    ``_check_action``); both players are live for the whole episode, so ``live`` is not read.
+    ``_check_action``); both players are live for the whole episode, so ``live`` is not read. The
+    games draw no random numbers (``u`` is empty).
     """
     a0 = actions[0]
     if params[P_LOW0] > a0:

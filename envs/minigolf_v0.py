@@ -14,13 +14,12 @@ arrays, shared by the environment classes and the compiled engine (:mod:`smc_mar
 
 - :func:`make_minigolf_params` validates every constant and packs it into a float64 array (slots
   ``P_*``);
-- a state is a float64 array of shape ``(STATE_SIZE,)`` (slots ``S_*``), which also holds the key and
-  the counter of the putt noise's counter-based generator (:func:`counter_uniform`), so that the noise
-  of every putt is a deterministic function of the state: the engine, which gives an env one uniform
-  per episode and nothing per step, replays the very same putts;
+- a state is a float64 array of shape ``(STATE_SIZE,)`` (slots ``S_*``);
 - :func:`minigolf_reset`, :func:`minigolf_putt` (the physics, given the noise),
-  :func:`minigolf_noise`, :func:`minigolf_step` (noise, then putt), :func:`minigolf_v_min`,
-  :func:`minigolf_v_max` and :func:`minigolf_roll_distance` are the kernels.
+  :func:`minigolf_noise` (the putt's noise from one uniform), :func:`minigolf_step` (noise, then
+  putt), :func:`minigolf_v_min`, :func:`minigolf_v_max` and :func:`minigolf_roll_distance` are the
+  kernels. Each step draws one uniform from the env's generator for its noise, as the engine
+  protocol gives it (``n_step_uniforms = 1``, :mod:`envs.engine_protocol`).
 
 Front ends: :class:`MiniGolfParallelEnv` (PettingZoo ``ParallelEnv``, the one agent ``"golfer_0"``,
 made by :func:`parallel_env`), its AEC version :func:`env`, the Gymnasium :class:`MiniGolfEnv`
@@ -39,6 +38,7 @@ from gymnasium import spaces
 from numba import njit
 
 from envs.engine_protocol import EngineEnv
+from envs._random import truncated_normal
 from envs._checks import check_action, check_int, check_real
 
 from envs._single_agent import SingleAgentGymEnv, SingleAgentParallelEnv
@@ -66,8 +66,6 @@ __all__ = [
     "N_PARAMS",
     "S_DISTANCE",
     "S_PUTTS",
-    "S_KEY",
-    "S_COUNTER",
     "S_SPEED",
     "S_NOISE",
     "S_OUTCOME",
@@ -80,8 +78,6 @@ __all__ = [
     "MINIGOLF_ENV_ID",
     "register",
     "make_minigolf_params",
-    "counter_uniform",
-    "key_of_uniform",
     "minigolf_deceleration",
     "minigolf_v_min",
     "minigolf_v_max",
@@ -126,12 +122,10 @@ N_PARAMS = 16
 # Slots of the state array.
 S_DISTANCE = 0  #: distance from the ball to the hole
 S_PUTTS = 1  #: putts so far in the episode
-S_KEY = 2  #: key of the noise generator (an integer in [0, 2**53), exact in float64)
-S_COUNTER = 3  #: uniforms drawn so far from the noise generator
-S_SPEED = 4  #: initial speed of the ball of the last putt (0 before the first)
-S_NOISE = 5  #: multiplicative noise of the last putt (0 before the first)
-S_OUTCOME = 6  #: outcome of the last putt, one of the OUTCOME_* codes
-STATE_SIZE = 7
+S_SPEED = 2  #: initial speed of the ball of the last putt (0 before the first)
+S_NOISE = 3  #: multiplicative noise of the last putt (0 before the first)
+S_OUTCOME = 4  #: outcome of the last putt, one of the OUTCOME_* codes
+STATE_SIZE = 5
 
 OUTCOME_NONE = 0  #: no putt yet
 OUTCOME_SHORT = 1  #: the ball stopped short of the hole
@@ -165,8 +159,6 @@ DEFAULT_PARAMS: dict[str, Any] = {
 }
 """Keyword defaults of :func:`make_minigolf_params`: the values of the source (``minigolf.py`` of
 Tirinzoni's transfer-policy-search), ``reward_scale = 1`` (the published rewards)."""
-
-_TWO53 = 9007199254740992.0  # 2**53
 
 # --------------------------------------------------------------------------------------------------
 # Parameters (pure Python: validation)
@@ -267,69 +259,6 @@ def make_minigolf_params(
 
 
 # --------------------------------------------------------------------------------------------------
-# The counter-based generator of the putt noise
-# --------------------------------------------------------------------------------------------------
-
-_GOLDEN = np.uint64(0x9E3779B97F4A7C15)
-_MIX1 = np.uint64(0xBF58476D1CE4E5B9)
-_MIX2 = np.uint64(0x94D049BB133111EB)
-_SH30 = np.uint64(30)
-_SH27 = np.uint64(27)
-_SH31 = np.uint64(31)
-_SH11 = np.uint64(11)
-_ONE = np.uint64(1)
-
-
-@njit(cache=True)
-def counter_uniform(key, counter):
-    """Uniform number ``counter`` of the stream ``key``: SplitMix64, counter-based.
-
-    ``z = key + (counter + 1) * 0x9E3779B97F4A7C15`` (mod 2**64), then SplitMix64's finaliser
-    (Steele, Lea and Flood, "Fast splittable pseudorandom number generators", OOPSLA 2014; the
-    seeding generator of ``java.util.SplittableRandom``)::
-
-        z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9
-        z = (z ^ (z >> 27)) * 0x94D049BB133111EB
-        z =  z ^ (z >> 31)
-
-    and the top 53 bits as a float in ``[0, 1)``: ``(z >> 11) * 2**-53``. Draw ``k`` of a stream is
-    the ``k + 1``-th output of a SplitMix64 generator seeded with ``key``.
-
-    Parameters
-    ----------
-    key : float
-        An integer in ``[0, 2**53)`` (exact in float64).
-    counter : float
-        An integer ``>= 0``, the index of the draw.
-
-    Returns
-    -------
-    float
-        In ``[0, 1)``.
-    """
-    z = np.uint64(key) + (np.uint64(counter) + _ONE) * _GOLDEN
-    z = (z ^ (z >> _SH30)) * _MIX1
-    z = (z ^ (z >> _SH27)) * _MIX2
-    z = z ^ (z >> _SH31)
-    return float(z >> _SH11) * (1.0 / _TWO53)
-
-
-@njit(cache=True)
-def key_of_uniform(u):
-    """The noise key made from the reset uniform ``u`` in ``[0, 1)``: ``floor(u * 2**53)``.
-
-    ``numpy.random.Generator.random()`` returns multiples of ``2**-53``, so this is the 53 random bits
-    of the draw, exactly.
-    """
-    k = math.floor(u * _TWO53)
-    if k < 0.0:
-        k = 0.0
-    elif k > _TWO53 - 1.0:
-        k = _TWO53 - 1.0
-    return k
-
-
-# --------------------------------------------------------------------------------------------------
 # The physics
 # --------------------------------------------------------------------------------------------------
 
@@ -370,57 +299,35 @@ def minigolf_v_max(d, params):
 
 
 @njit(cache=True)
-def minigolf_reset(state, distance, key, params):
-    """Put the ball at ``distance`` from the hole, with noise key ``key``, in place.
+def minigolf_reset(state, distance, params):
+    """Put the ball at ``distance`` from the hole, in place.
 
     Parameters
     ----------
     state : ndarray of float64, shape (STATE_SIZE,)
-        Overwritten: distance, 0 putts, the key, counter 0, speed 0, noise 0, ``OUTCOME_NONE``.
+        Overwritten: distance, 0 putts, speed 0, noise 0, ``OUTCOME_NONE``.
     distance : float
         In ``[0, max_distance]`` (not checked here).
-    key : float
-        Integer in ``[0, 2**53)``, the noise stream of the episode.
     params : ndarray of float64
         From :func:`make_minigolf_params` (unused; kept for the common kernel signature).
     """
     state[S_DISTANCE] = distance
     state[S_PUTTS] = 0.0
-    state[S_KEY] = key
-    state[S_COUNTER] = 0.0
     state[S_SPEED] = 0.0
     state[S_NOISE] = 0.0
     state[S_OUTCOME] = OUTCOME_NONE
 
 
 @njit(cache=True)
-def minigolf_noise(state, params):
-    """Draw the next putt's multiplicative noise from the state's generator, advancing its counter.
+def minigolf_noise(u, params):
+    """The putt's multiplicative noise ``eps`` from one uniform ``u`` in ``[0, 1)``.
 
-    A normal number ``z`` by Box-Muller from two uniforms ``u1, u2`` of :func:`counter_uniform`,
-    ``z = sqrt(-2 ln(1 - u1)) cos(2 pi u2)``, scaled ``eps = sigma z``; pairs are drawn until
-    ``|eps| <= noise_bound`` (the source's ``while abs(noise) > 1: noise = randn() * sigma``), a normal
-    of standard deviation ``sigma`` truncated to ``[-1, 1]``. With ``sigma = 0``, ``eps = 0`` (one pair
-    is still consumed).
-
-    Returns
-    -------
-    float
-        ``eps``.
+    A normal number of standard deviation ``sigma_noise`` truncated to ``[-noise_bound,
+    noise_bound]`` (the source's ``while abs(noise) > 1: noise = randn() * sigma``, the same
+    distribution), by inversion of its distribution function (:func:`envs._random.truncated_normal`):
+    one uniform per putt. ``sigma_noise = 0`` gives 0.
     """
-    key = state[S_KEY]
-    c = state[S_COUNTER]
-    sigma = params[P_SIGMA_NOISE]
-    bound = params[P_NOISE_BOUND]
-    while True:
-        u1 = counter_uniform(key, c)
-        u2 = counter_uniform(key, c + 1.0)
-        c += 2.0
-        eps = sigma * math.sqrt(-2.0 * math.log(1.0 - u1)) * math.cos(2.0 * math.pi * u2)
-        if abs(eps) <= bound:
-            break
-    state[S_COUNTER] = c
-    return eps
+    return truncated_normal(u, params[P_SIGMA_NOISE], params[P_NOISE_BOUND])
 
 
 @njit(cache=True)
@@ -491,10 +398,11 @@ def minigolf_putt(state, action, eps, params):
 
 
 @njit(cache=True)
-def minigolf_step(state, action, params):
-    """One env step: draw the noise (:func:`minigolf_noise`), then putt (:func:`minigolf_putt`).
+def minigolf_step(state, action, params, u):
+    """One env step: the noise from the step's uniform ``u[0]`` (:func:`minigolf_noise`), then the putt (:func:`minigolf_putt`).
 
-    This is the step both the environment classes and the engine call.
+    This is the step both the environment classes and the engine call (``u``, shape ``(1,)``,
+    drawn from the env's generator at the start of the step).
 
     Returns
     -------
@@ -502,8 +410,7 @@ def minigolf_step(state, action, params):
     terminated : bool
     truncated : bool
     """
-    eps = minigolf_noise(state, params)
-    return minigolf_putt(state, action, eps, params)
+    return minigolf_putt(state, action, minigolf_noise(u[0], params), params)
 
 
 # --------------------------------------------------------------------------------------------------
@@ -516,11 +423,11 @@ def minigolf_engine_reset(state, params, aux, u):
     """The env's ``reset`` without options from its one uniform ``u``.
 
     Distance ``min_distance + (max_distance - min_distance) u`` (``rng.uniform(lo, hi)`` computes the
-    same), noise key :func:`key_of_uniform` ``(u)``. ``aux`` is unused.
+    same). ``aux`` is unused.
     """
     lo = params[P_MIN_DISTANCE]
     d = lo + (params[P_MAX_DISTANCE] - lo) * u
-    minigolf_reset(state, d, key_of_uniform(u), params)
+    minigolf_reset(state, d, params)
 
 
 @njit(cache=True)
@@ -544,6 +451,7 @@ def engine_env(**params):
         name="minigolf_v0",
         observation_space=e.observation_space(a0),
         action_space=e.action_space(a0),
+        n_step_uniforms=1,
     )
 
 
@@ -615,7 +523,7 @@ class _MiniGolfSim:
         )
 
     def reset(self, np_random, options):
-        """Draw the one uniform ``u``; the distance is ``options["distance"]`` or made from ``u``."""
+        """The distance ``options["distance"]``, else made from one uniform ``u`` of ``np_random``."""
         hi = self.params[P_MAX_DISTANCE]
         d = None
         if options is not None and "distance" in options:
@@ -626,11 +534,10 @@ class _MiniGolfSim:
                 or not (math.isfinite(float(d)) and 0.0 <= float(d) <= hi)
             ):
                 raise ValueError(f"options['distance'] must be a finite number in [0, {hi:g}], got {d!r}")
-        u = float(np_random.random())
         if d is not None:
-            minigolf_reset(self.state, float(d), key_of_uniform(u), self.params)
+            minigolf_reset(self.state, float(d), self.params)
         else:
-            minigolf_engine_reset(self.state, self.params, np.zeros(1), u)
+            minigolf_engine_reset(self.state, self.params, np.zeros(1), float(np_random.random()))
         self.running = True
         self.history = []
         return self.observation(), {"distance": float(self.state[S_DISTANCE])}
@@ -642,12 +549,13 @@ class _MiniGolfSim:
         """``action`` (scalar or shape ``(1,)``, finite) as a float clipped to the action range."""
         return check_action(action, who, self.params[P_MIN_ACTION], self.params[P_MAX_ACTION])
 
-    def step(self, a):
-        """One putt with the (checked) swing speed ``a``: obs, reward, terminated, truncated, info."""
+    def step(self, a, np_random):
+        """One putt with the (checked) swing speed ``a``, its noise from one uniform of ``np_random``:
+        obs, reward, terminated, truncated, info."""
         if not self.running:
             raise RuntimeError("the episode is over (or never started): call reset() before step()")
         d0 = float(self.state[S_DISTANCE])
-        reward, terminated, truncated = minigolf_step(self.state, a, self.params)
+        reward, terminated, truncated = minigolf_step(self.state, a, self.params, np_random.random(1))
         if terminated or truncated:
             self.running = False
         outcome = int(self.state[S_OUTCOME])
@@ -727,11 +635,10 @@ _DOC_COMMON = r"""
     From there ``v_min = sqrt(1.835871 * 2.821198) = 2.275820`` and ``v_max = sqrt(7.332417 +
     5.179352) = 3.537199``: any ``u`` in between holes out.
 
-    The noise comes from a counter-based generator whose key and counter live in the state
-    (``counter_uniform``: SplitMix64 of ``key + (counter + 1) * 0x9E3779B97F4A7C15``; Box-Muller; the
-    source's rejection loop): the key is the 53 random bits of the one uniform ``reset`` draws from
-    ``self.np_random``, so that a seed fixes the start and every putt, and the compiled engine
-    (``engine_env``) replays episodes exactly.
+    Each putt draws one uniform from ``self.np_random`` for its noise (the truncated normal by
+    inversion of its distribution function, the same distribution as the source's rejection loop),
+    so that a seed fixes the start and every putt, and the compiled engine (``engine_env``), which
+    draws the same uniforms from the same generator, replays episodes exactly.
 
     ## Action Space
 
@@ -758,8 +665,8 @@ _DOC_COMMON = r"""
     ## Starting State
 
     ``d`` uniform on ``[0, 20]``: one draw ``u = self.np_random.random()``, ``d = 20 u``;
-    ``reset(options={"distance": d})`` (``0 <= d <= 20``) starts at ``d`` instead (``u`` is still drawn,
-    for the noise key). ``infos`` report ``"distance"``.
+    ``reset(options={"distance": d})`` (``0 <= d <= 20``) starts at ``d`` instead (and draws nothing).
+    ``infos`` report ``"distance"``.
 
     ## Episode End
 
@@ -777,7 +684,9 @@ _DOC_COMMON = r"""
 
     ## Version History
 
-    * v0: Initial version.
+    * v0: Initial version. (Before the engine protocol gave an env uniforms per step, the putt
+      noise came from a counter-based SplitMix64 stream keyed by the reset's uniform: the same
+      distribution, other draws; figures made before then differ in their noise.)
 """
 
 

@@ -785,8 +785,8 @@ def multi_boat_engine_reset(state, params, aux, u):
 
 
 @njit(cache=True)
-def multi_boat_engine_step(state, actions, live_in, params, aux, rewards, terminated, truncated):
-    """The env's ``step``: every live boat's direction clipped to ``[-90, 90]``, one decision."""
+def multi_boat_engine_step(state, actions, live_in, params, aux, rewards, terminated, truncated, u):
+    """The env's ``step``: every live boat's direction clipped to ``[-90, 90]``, one decision (``u`` is empty)."""
     states, live, quay, events, rew, U, work, starts, clock, remaining = state
     n = states.shape[0]
     t0 = 0.0

@@ -452,6 +452,12 @@ def pendulum_engine_reset(state, params, aux, u):
 
 
 @njit(cache=True)
+def pendulum_engine_step(state, torque, params, u):
+    """:func:`pendulum_step`, as the engine calls a step (the pendulum draws no random numbers: ``u`` is empty)."""
+    return pendulum_step(state, torque, params)
+
+
+@njit(cache=True)
 def pendulum_observe(state, obs):
     """The observation ``(wrap(theta), clip(omega))`` written into ``obs`` (shape ``(2,)``)."""
     obs[0] = state[S_OBS_THETA]
@@ -464,7 +470,7 @@ def engine_env(**params):
     a0 = e.possible_agents[0]
     return EngineEnv(
         reset=pendulum_engine_reset,
-        step=pendulum_step,
+        step=pendulum_engine_step,
         observe=pendulum_observe,
         params=make_pendulum_params(**params),
         aux=np.zeros(1),
@@ -531,7 +537,7 @@ class _PendulumSim:
         """``action`` (scalar or shape ``(1,)``, finite) as a float clipped to ``[-u_max, u_max]``."""
         return check_action(action, who, -self.params[P_MAX_TORQUE], self.params[P_MAX_TORQUE])
 
-    def step(self, u):
+    def step(self, u, np_random):  # the pendulum draws nothing per step
         if not self.running:
             raise RuntimeError("the episode is over (or never started): call reset() before step()")
         reward, terminated, truncated = pendulum_step(self.state, u, self.params)

@@ -50,9 +50,9 @@ _REC = pendulum.N_PARAMS  # slot of the trial counter; the t_up of trial k follo
 
 
 @njit(cache=True)
-def _recording_step(state, u, params):
+def _recording_step(state, torque, params, u):
     """:func:`envs.swing_up_pendulum_v0.pendulum_step`, recording ``t_up`` (control steps) of each finished trial."""
-    r, terminated, truncated = pendulum.pendulum_step(state, u, params)
+    r, terminated, truncated = pendulum.pendulum_step(state, torque, params)
     if terminated or truncated:
         k = int(params[_REC])
         if _REC + 1 + k < params.shape[0]:

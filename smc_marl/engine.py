@@ -3,9 +3,10 @@
 The engine runs the *same* agent object and the *same* functions as the PettingZoo/Gymnasium path
 (:func:`smc_marl.train`): the agent's ``select``, ``update``, ``greedy`` and ``action_of`` and the
 env's own step functions, by default compiled once more from their source with flags that change
-no result and make them faster (see "The compiled loop" below). The episode loops are written
-here and in :mod:`smc_marl.training`; ``tests/test_engine.py`` and ``tests/test_engine_multi.py``
-check that both give the same returns and the same final tables for the same seeds.
+no result and make them faster (see "The compiled loop" below). There are two episode loops,
+one per path: ``_episodes`` here (both :func:`run` and :func:`run_multi`) and the one of
+:mod:`smc_marl.training`; ``tests/test_engine.py`` and ``tests/test_engine_multi.py`` check that
+both give the same returns and the same final tables for the same seeds.
 
 An env offers itself to the engine as an :class:`~envs.engine_protocol.EngineEnv` (one agent) or a
 :class:`~envs.engine_protocol.MultiEngineEnv` (several): compiled functions over the env's state
@@ -71,50 +72,79 @@ def _fill(rng, u):
         u[k] = rng.random()
 
 
+# The loop
+# --------
+#
+# One loop runs every engine job: n agents of one class (the same compiled functions) on a
+# MultiEngineEnv, in the order of :func:`smc_marl.training.train`: every live agent acts (in
+# ``possible_agents`` order), the env steps, every agent that was live learns from its own reward
+# and observation. Each agent draws from its own generator and the env from its own, so the
+# interleaving of the agents' draws does not matter and the same seeds give the same run on both
+# paths. An EngineEnv (one agent) runs in it as a MultiEngineEnv of one agent, through three small
+# adapters written into the loop's module (``_SINGLE_ADAPTERS``).
+
+
 def _episodes(
     select, update, greedy, action_of, env_reset, env_step, env_observe, grid_index_, fill,
-    tables, hp, counters, u_sel, u_upd, obs_low, obs_high, n_intervals,
-    env_params, env_aux, state, obs, n_episodes, agent_rng, env_rng, learn, returns, lengths,
+    tables, hp, counters, rngs, u_sel, u_upd, obs_low, obs_high, n_intervals,
+    env_params, env_aux, state, u_reset, u_step, obs, actions, live, rewards, terminated, truncated, s, i,
+    n_episodes, env_rng, learn, returns, lengths,
 ):  # fmt: skip
-    """The episode loop (Algorithm 1's order, as :class:`~smc_marl.agents._tabular.TabularAgent`)."""
+    """The episode loop (the order of :func:`smc_marl.training.train`, Algorithm 1's for each agent)."""
+    n = live.shape[0]
     for ep in range(n_episodes):
-        env_reset(state, env_params, env_aux, env_rng.random())
-        env_observe(state, obs)
-        s = grid_index_(obs, obs_low, obs_high, n_intervals)
-        if learn:
-            fill(agent_rng, u_sel)
-            i = select(tables, hp, counters[0], s, u_sel)
-        else:
-            i = greedy(tables, s)
-        total = 0.0
+        fill(env_rng, u_reset)
+        env_reset(state, env_params, env_aux, u_reset)
+        for k in range(n):
+            live[k] = True
+            env_observe(state, env_params, k, obs[k])
+            s[k] = grid_index_(obs[k], obs_low[k], obs_high[k], n_intervals[k])
+            if learn:
+                fill(rngs[k], u_sel)
+                i[k] = select(tables[k], hp[k], counters[k][0], s[k], u_sel)
+            else:
+                i[k] = greedy(tables[k], s[k])
         steps = 0
         while True:
-            a = action_of(tables, hp, s, i)
-            r, terminated, truncated = env_step(state, a, env_params)
-            total += r
+            for k in range(n):
+                if live[k]:
+                    actions[k] = action_of(tables[k], hp[k], s[k], i[k])
+            fill(env_rng, u_step)
+            env_step(state, actions, live, env_params, env_aux, rewards, terminated, truncated, u_step)
             steps += 1
-            env_observe(state, obs)
-            if learn:
-                if terminated:
-                    s2 = s
-                    i2 = i
-                else:
-                    s2 = grid_index_(obs, obs_low, obs_high, n_intervals)
-                    fill(agent_rng, u_sel)
-                    i2 = select(tables, hp, counters[0], s2, u_sel)
-                fill(agent_rng, u_upd)
-                i2 = update(tables, hp, counters[0], s, i, r, s2, i2, terminated, u_upd)
-            if terminated or truncated:
+            any_live = False
+            for k in range(n):
+                if not live[k]:
+                    continue
+                returns[k, ep] += rewards[k]
+                ended = terminated[k] or truncated[k]
                 if learn:
-                    counters[0] += 1
+                    if terminated[k]:
+                        s2 = s[k]
+                        i2 = i[k]
+                    else:
+                        env_observe(state, env_params, k, obs[k])
+                        s2 = grid_index_(obs[k], obs_low[k], obs_high[k], n_intervals[k])
+                        fill(rngs[k], u_sel)
+                        i2 = select(tables[k], hp[k], counters[k][0], s2, u_sel)
+                    fill(rngs[k], u_upd)
+                    i2 = update(
+                        tables[k], hp[k], counters[k][0], s[k], i[k], rewards[k], s2, i2, terminated[k], u_upd
+                    )
+                    if ended:
+                        counters[k][0] += 1
+                    s[k] = s2
+                    i[k] = i2
+                elif not ended:
+                    env_observe(state, env_params, k, obs[k])
+                    s[k] = grid_index_(obs[k], obs_low[k], obs_high[k], n_intervals[k])
+                    i[k] = greedy(tables[k], s[k])
+                if ended:
+                    live[k] = False
+                else:
+                    any_live = True
+            if not any_live:
                 break
-            if learn:
-                s = s2
-                i = i2
-            else:
-                s = grid_index_(obs, obs_low, obs_high, n_intervals)
-                i = greedy(tables, s)
-        returns[ep] = total
         lengths[ep] = steps
 
 
@@ -171,9 +201,10 @@ def _fast_copy(f, inline=None):
     return copy
 
 
-# The loop's source is its body's (``_episodes`` or ``_multi_episodes``) with the agent's and the
-# env's functions and the two helpers taken out of the parameters, so that they are the names of
-# the compiled functions in the loop's namespace (as in a closure). It is compiled from a small
+# The loop's source is its body's (``_episodes``) with the agent's and the env's functions and the
+# two helpers taken out of the parameters, so that they are the names of the compiled functions in
+# the loop's namespace (as in a closure); for an EngineEnv, the loop's module also defines the
+# three adapters that make it a MultiEngineEnv of one agent. It is compiled from a small
 # module written to disk (``_loop_module``) when every function is a module-level name that can be
 # imported again, so that numba caches it like any other function and a second process loads it
 # instead of compiling it; otherwise (a function defined at a prompt or in a closure) from the same
@@ -182,35 +213,62 @@ def _fast_copy(f, inline=None):
 #: The loop's functions, in the order ``functions`` gives them, then its helpers.
 _FUNCTION_NAMES = ("select", "update", "greedy", "action_of", "env_reset", "env_step", "env_observe")
 _HELPER_NAMES = ("grid_index_", "fill")
+#: An EngineEnv's functions' names in the loop's namespace (the adapters take the ``env_*`` names).
+_SINGLE_NAMES = ("single_reset", "single_step", "single_observe")
+
+#: The EngineEnv as a MultiEngineEnv of one agent: its state is ``(array,)``, one reset uniform.
+_SINGLE_ADAPTERS = """
+@njit({decorator})
+def env_reset(state, params, aux, u):
+    single_reset(state[0], params, aux, u[0])
+
+
+@njit({decorator})
+def env_step(state, actions, live, params, aux, rewards, terminated, truncated, u):
+    r, te, tr = single_step(state[0], actions[0], params, u)
+    rewards[0] = r
+    terminated[0] = te
+    truncated[0] = tr
+
+
+@njit({decorator})
+def env_observe(state, params, k, obs):
+    single_observe(state[0], obs)
+"""
 
 
 def _loop_source(kind, fast, cache, preamble=""):
-    """The loop's module source: ``loop``, compiled with the build's flags, its body's code."""
+    """The loop's module source: ``loop``, compiled with the build's flags, its body's code (and, for
+    ``kind="single"``, the EngineEnv's adapters)."""
     import ast
     import textwrap
 
-    tree = ast.parse(textwrap.dedent(inspect.getsource(_BODIES[kind])))
+    tree = ast.parse(textwrap.dedent(inspect.getsource(_episodes)))
     fn = tree.body[0]
     taken = fn.args.args[: len(_FUNCTION_NAMES + _HELPER_NAMES)]
     assert [a.arg for a in taken] == list(_FUNCTION_NAMES + _HELPER_NAMES), "the body's first parameters"
     fn.args.args = fn.args.args[len(taken):]
     fn.name = "loop"
-    flags = dict(_FAST_FLAGS) if fast else {}
-    decorator = ", ".join([f"cache={cache}"] + [f"{k}={v!r}" for k, v in flags.items()])
-    return f"{preamble}from numba import njit\n\n\n@njit({decorator})\n{ast.unparse(tree)}\n"
+    flags = [f"{k}={v!r}" for k, v in (_FAST_FLAGS if fast else {}).items()]
+    adapters = ""
+    if kind == "single":
+        adapters = _SINGLE_ADAPTERS.format(decorator=", ".join(['inline="always"'] + flags)) + "\n"
+    decorator = ", ".join([f"cache={cache}"] + flags)
+    return f"{preamble}from numba import njit\n\n{adapters}\n@njit({decorator})\n{ast.unparse(tree)}\n"
 
 
 _FILL = njit(cache=True)(_fill)
 
 
-def _loop_namespace(functions, fast):
+def _loop_namespace(functions, fast, kind):
     """The names the loop's source refers to: the functions (fast copies or shared) and the helpers (inlined)."""
     helpers = (grid_index, _FILL)
     if fast:
         fns = tuple(_fast_copy(f) for f in functions) + tuple(_fast_copy(f, inline="always") for f in helpers)
     else:
         fns = tuple(functions) + tuple(njit(inline="always")(f.py_func) for f in helpers)
-    return dict(zip(_FUNCTION_NAMES + _HELPER_NAMES, fns))
+    names = _FUNCTION_NAMES if kind == "multi" else _FUNCTION_NAMES[:4] + _SINGLE_NAMES
+    return dict(zip(names + _HELPER_NAMES, fns))
 
 
 def _imported(module, qualname):
@@ -237,9 +295,9 @@ def _reference(f):
         return None
 
 
-def _namespace_for(references, fast):
+def _namespace_for(references, fast, kind):
     """Called by a loop module: its namespace from the functions' import references."""
-    return _loop_namespace(tuple(_imported(m, q) for m, q in references), fast)
+    return _loop_namespace(tuple(_imported(m, q) for m, q in references), fast, kind)
 
 
 _SOURCE_DIGESTS = {}
@@ -292,7 +350,7 @@ def _loop_module(kind, references, fast):
     preamble = (
         '"""Written by smc_marl.engine: a compiled loop, cached by numba. Safe to delete."""\n\n'
         f"from smc_marl.engine import _namespace_for\n\n"
-        f"globals().update(_namespace_for({references!r}, {fast!r}))\n"
+        f"globals().update(_namespace_for({references!r}, {fast!r}, {kind!r}))\n"
     )
     text = _loop_source(kind, fast, True, preamble)
     for folder in _loop_dirs():
@@ -325,7 +383,7 @@ def _build(kind, functions, fast):
         loop = _loop_module(kind, references, fast)
         if loop is not None:
             return loop
-    namespace = _loop_namespace(functions, fast)
+    namespace = _loop_namespace(functions, fast, kind)
     exec(compile(_loop_source(kind, fast, False), f"<smc_marl.engine {kind} loop>", "exec"), namespace)
     return namespace["loop"]
 
@@ -452,8 +510,6 @@ def run(
     lengths : ndarray of int64, shape (episodes,)
         Env steps per episode.
     """
-    from tqdm.auto import tqdm
-
     _check_episodes(episodes)
     if not isinstance(env, EngineEnv):
         raise ValueError(f"env must be an EngineEnv (an env module's engine_env(...)), got {env!r}")
@@ -463,113 +519,66 @@ def run(
     if disc.low.shape[0] != env.obs_dim:
         raise ValueError(f"agent observes {disc.low.shape[0]} variables but {env.name} has {env.obs_dim}")
     _check_spaces(agent, "agent", env.observation_space, env.action_space, env.name)
-    if env_rng is None:
-        env_rng = make_env_rng(seed)
-    returns = np.zeros(episodes)
-    lengths = np.zeros(episodes, dtype=np.int64)
-    state = np.zeros(env.state_size)
-    obs = np.zeros(env.obs_dim)
-    if chunk is None:  # without a bar, one compiled call: no return to Python between chunks
-        chunk = 1000 if progress else max(episodes, 1)
+    returns, lengths = _drive(
+        "single", [agent], env, (np.zeros(env.state_size),), 1, episodes, seed, env_rng, learn, progress, chunk,
+        None, fast, f"{type(agent).__name__} on {env.name}",
+    )  # fmt: skip
+    return returns[0], lengths
+
+
+def _drive(kind, ordered, env, state, n_reset_uniforms, episodes, seed, env_rng, learn, progress, chunk, callback,
+           fast, desc):  # fmt: skip
+    """Run the loop for the agents ``ordered`` (checked) on ``env`` in chunks: ``returns`` (n, episodes), ``lengths``."""
+    from tqdm.auto import tqdm
+
+    if chunk is None:  # without a bar or a callback, one compiled call: no return to Python between chunks
+        chunk = 1 if callback is not None else (1000 if progress else max(episodes, 1))
     elif isinstance(chunk, bool) or not isinstance(chunk, (int, np.integer)) or chunk < 1:
         raise ValueError(f"chunk must be an integer >= 1, got {chunk!r}")
-    bar = tqdm(total=episodes, desc=f"{type(agent).__name__} on {env.name}", disable=not progress, leave=False)
-    u_sel = np.empty(agent.n_select_uniforms)
-    u_upd = np.empty(agent.n_update_uniforms)
-    functions = _agent_functions(agent) + (env.reset, env.step, env.observe)
+    if env_rng is None:
+        env_rng = make_env_rng(seed)
+    n = len(ordered)
+    tables = tuple(a.tables for a in ordered)
+    hp = tuple(a.hyperparameters for a in ordered)
+    counters = tuple(a.counters for a in ordered)
+    rngs = tuple(a.rng for a in ordered)
+    obs_low = np.stack([a.discretizer.low for a in ordered])
+    obs_high = np.stack([a.discretizer.high for a in ordered])
+    n_intervals = np.stack([a.discretizer.n_intervals for a in ordered])
+    u_sel = np.empty(ordered[0].n_select_uniforms)
+    u_upd = np.empty(ordered[0].n_update_uniforms)
+    u_reset = np.empty(n_reset_uniforms)
+    u_step = np.empty(env.n_step_uniforms)
+    obs = np.zeros((n, env.obs_dim))
+    actions = np.zeros(n)
+    live = np.zeros(n, dtype=np.bool_)
+    rewards = np.zeros(n)
+    terminated = np.zeros(n, dtype=np.bool_)
+    truncated = np.zeros(n, dtype=np.bool_)
+    s = np.zeros(n, dtype=np.int64)
+    i = np.zeros(n, dtype=np.int64)
+    returns = np.zeros((n, episodes))
+    lengths = np.zeros(episodes, dtype=np.int64)
+    functions = _agent_functions(ordered[0]) + (env.reset, env.step, env.observe)
+    bar = tqdm(total=episodes, desc=desc, disable=not progress, leave=False)
     entries = {}
     done = 0
     while done < episodes:
-        n = min(chunk, episodes - done)
+        m = min(chunk, episodes - done)
         args = (
-            agent.tables, agent.hyperparameters, agent.counters, u_sel, u_upd, disc.low, disc.high, disc.n_intervals,
-            env.params, env.aux, state, obs, n, agent.rng, env_rng, bool(learn),
-            returns[done:done + n], lengths[done:done + n],
+            tables, hp, counters, rngs, u_sel, u_upd, obs_low, obs_high, n_intervals,
+            env.params, env.aux, state, u_reset, u_step, obs, actions, live, rewards, terminated, truncated, s, i,
+            m, env_rng, bool(learn), returns[:, done:done + m], lengths[done:done + m],
         )  # fmt: skip
-        _call(_loop_for(functions, args, fast=fast), args, entries)
-        done += n
-        bar.update(n)
+        _call(_loop_for(functions, args, fast=fast, kind=kind), args, entries)
+        done += m
+        bar.update(m)
+        if callback is not None:
+            callback(done - 1)
     bar.close()
-    agent.end_episode()
+    for a in ordered:
+        a.end_episode()
     return returns, lengths
-
-
-# --------------------------------------------------------------------------------------------------
-# The engine for several agents
-# --------------------------------------------------------------------------------------------------
-#
-# One loop for a MultiEngineEnv and n agents of one class (the same compiled functions), written in
-# the order of :func:`smc_marl.training.train`: every live agent acts (in ``possible_agents``
-# order), the env steps, every agent that was live learns from its own reward and observation.
-# Each agent draws from its own generator and the env from its own, so the interleaving of the
-# agents' draws does not matter and the same seeds give the same run on both paths.
-
-
-def _multi_episodes(
-    select, update, greedy, action_of, env_reset, env_step, env_observe, grid_index_, fill,
-    tables, hp, counters, rngs, u_sel, u_upd, obs_low, obs_high, n_intervals,
-    env_params, env_aux, state, u_reset, obs, actions, live, rewards, terminated, truncated, s, i,
-    n_episodes, env_rng, learn, returns, lengths,
-):  # fmt: skip
-    """The episode loop for several agents (the order of :func:`smc_marl.training.train`)."""
-    n = live.shape[0]
-    for ep in range(n_episodes):
-        fill(env_rng, u_reset)
-        env_reset(state, env_params, env_aux, u_reset)
-        for k in range(n):
-            live[k] = True
-            env_observe(state, env_params, k, obs[k])
-            s[k] = grid_index_(obs[k], obs_low[k], obs_high[k], n_intervals[k])
-            if learn:
-                fill(rngs[k], u_sel)
-                i[k] = select(tables[k], hp[k], counters[k][0], s[k], u_sel)
-            else:
-                i[k] = greedy(tables[k], s[k])
-        steps = 0
-        while True:
-            for k in range(n):
-                if live[k]:
-                    actions[k] = action_of(tables[k], hp[k], s[k], i[k])
-            env_step(state, actions, live, env_params, env_aux, rewards, terminated, truncated)
-            steps += 1
-            any_live = False
-            for k in range(n):
-                if not live[k]:
-                    continue
-                returns[k, ep] += rewards[k]
-                ended = terminated[k] or truncated[k]
-                if learn:
-                    if terminated[k]:
-                        s2 = s[k]
-                        i2 = i[k]
-                    else:
-                        env_observe(state, env_params, k, obs[k])
-                        s2 = grid_index_(obs[k], obs_low[k], obs_high[k], n_intervals[k])
-                        fill(rngs[k], u_sel)
-                        i2 = select(tables[k], hp[k], counters[k][0], s2, u_sel)
-                    fill(rngs[k], u_upd)
-                    i2 = update(
-                        tables[k], hp[k], counters[k][0], s[k], i[k], rewards[k], s2, i2, terminated[k], u_upd
-                    )
-                    if ended:
-                        counters[k][0] += 1
-                    s[k] = s2
-                    i[k] = i2
-                elif not ended:
-                    env_observe(state, env_params, k, obs[k])
-                    s[k] = grid_index_(obs[k], obs_low[k], obs_high[k], n_intervals[k])
-                    i[k] = greedy(tables[k], s[k])
-                if ended:
-                    live[k] = False
-                else:
-                    any_live = True
-            if not any_live:
-                break
-        lengths[ep] = steps
-
-
-#: Each loop's body (see ``_loop_source``).
-_BODIES = {"single": _episodes, "multi": _multi_episodes}
 
 
 def _agent_functions(agent):
@@ -621,8 +630,6 @@ def run_multi(
     History
         ``returns[name]`` per agent, ``lengths`` (env steps per episode).
     """
-    from tqdm.auto import tqdm
-
     from .training import History
 
     _check_episodes(episodes)
@@ -658,51 +665,9 @@ def run_multi(
             a, repr(name), env.observation_spaces[k] if env.observation_spaces else None,
             env.action_spaces[k] if env.action_spaces else None, env.name,
         )  # fmt: skip
-    if chunk is None:
-        chunk = 1 if callback is not None else (1000 if progress else max(episodes, 1))
-    elif isinstance(chunk, bool) or not isinstance(chunk, (int, np.integer)) or chunk < 1:
-        raise ValueError(f"chunk must be an integer >= 1, got {chunk!r}")
-    if env_rng is None:
-        env_rng = make_env_rng(seed)
-    n = len(ordered)
-    tables = tuple(a.tables for a in ordered)
-    hp = tuple(a.hyperparameters for a in ordered)
-    counters = tuple(a.counters for a in ordered)
-    rngs = tuple(a.rng for a in ordered)
-    obs_low = np.stack([a.discretizer.low for a in ordered])
-    obs_high = np.stack([a.discretizer.high for a in ordered])
-    n_intervals = np.stack([a.discretizer.n_intervals for a in ordered])
-    u_sel = np.empty(ordered[0].n_select_uniforms)
-    u_upd = np.empty(ordered[0].n_update_uniforms)
-    state = env.make_state()
-    u_reset = np.empty(env.n_reset_uniforms)
-    obs = np.zeros((n, env.obs_dim))
-    actions = np.zeros(n)
-    live = np.zeros(n, dtype=np.bool_)
-    rewards = np.zeros(n)
-    terminated = np.zeros(n, dtype=np.bool_)
-    truncated = np.zeros(n, dtype=np.bool_)
-    s = np.zeros(n, dtype=np.int64)
-    i = np.zeros(n, dtype=np.int64)
-    returns = np.zeros((n, episodes))
-    lengths = np.zeros(episodes, dtype=np.int64)
-    functions = functions + (env.reset, env.step, env.observe)
-    bar = tqdm(total=episodes, desc=f"{type(ordered[0]).__name__} x{n} on {env.name}", disable=not progress, leave=False)
-    entries = {}
-    done = 0
-    while done < episodes:
-        m = min(chunk, episodes - done)
-        args = (
-            tables, hp, counters, rngs, u_sel, u_upd, obs_low, obs_high, n_intervals,
-            env.params, env.aux, state, u_reset, obs, actions, live, rewards, terminated, truncated, s, i,
-            m, env_rng, bool(learn), returns[:, done:done + m], lengths[done:done + m],
-        )  # fmt: skip
-        _call(_loop_for(functions, args, fast=fast, kind="multi"), args, entries)
-        done += m
-        bar.update(m)
-        if callback is not None:
-            callback(done - 1, agents)
-    bar.close()
-    for a in ordered:
-        a.end_episode()
+    returns, lengths = _drive(
+        "multi", ordered, env, env.make_state(), env.n_reset_uniforms, episodes, seed, env_rng, learn, progress,
+        chunk, None if callback is None else (lambda episode: callback(episode, agents)), fast,
+        f"{type(ordered[0]).__name__} x{len(ordered)} on {env.name}",
+    )  # fmt: skip
     return History(returns={name: returns[k] for k, name in enumerate(names)}, lengths=lengths)

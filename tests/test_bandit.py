@@ -18,14 +18,12 @@ from envs.bandit_v0 import (
     P_LOW,
     P_TASK,
     P_WIDTH,
-    S_KEY,
     S_Z,
     STATE_SIZE,
     TASKS,
     bandit_engine_reset,
     episode_noise,
     grid_optimum,
-    key_of_uniform,
     make_bandit_params,
     mean_reward,
     optimum,
@@ -171,18 +169,21 @@ def test_noise_free_rewards_are_deterministic():
 
 
 def test_noise_is_standard_normal_and_seeded():
-    # from the reset uniform u: the noise key is u's 53 bits, z is Box-Muller on that stream
+    # from the reset uniform u: z is the standard normal quantile of u (moved off 0)
     rng = np.random.default_rng(0)
-    z = np.array([episode_noise(key_of_uniform(u)) for u in rng.random(4000)])
+    z = np.array([episode_noise(u) for u in rng.random(4000)])
     assert abs(z.mean()) < 0.06 and abs(z.std() - 1.0) < 0.05 and np.all(np.isfinite(z))
-    assert math.isfinite(episode_noise(key_of_uniform(0.0)))
+    for x in (-1.5, -0.5, 0.0, 1.0):
+        assert np.mean(z <= x) == pytest.approx(0.5 * math.erfc(-x / math.sqrt(2)), abs=0.025)
+    assert math.isfinite(episode_noise(0.0)) and math.isfinite(episode_noise(np.nextafter(1.0, 0.0)))
+    assert episode_noise(0.5) == pytest.approx(0.0, abs=1e-15)
     # reward = scale * (f + noise * z), with z as the engine makes it from the same uniform
     par = bandit_v0.parallel_env(scale=0.01, noise=2.0)
     par.reset(seed=7)
     u = seeding.np_random(7)[0].random()  # the one uniform reset(seed=7) draws
     st = np.zeros(STATE_SIZE)
     bandit_engine_reset(st, make_bandit_params(), np.zeros(1), u)
-    assert st[S_KEY] == key_of_uniform(u) and np.array_equal(par.state_vector[:2], st[:2])
+    assert st[S_Z] == episode_noise(u) and np.array_equal(par.state_vector, st)
     _, rew, _, _, info = par.step({A: 0.1})
     assert info[A]["noise"] == st[S_Z]
     assert rew[A] == 0.01 * (float(mean_reward(0.1)) + 2.0 * st[S_Z])

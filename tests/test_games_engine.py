@@ -40,7 +40,7 @@ def _drive(me, env, actions_per_round, episodes=2):
             acts = actions_per_round[rounds % len(actions_per_round)]
             rounds += 1
             env_obs, r, te, tr, _ = env.step(dict(zip(me.agent_names, acts)))
-            me.step(state, np.array(acts, dtype=np.float64), live, me.params, me.aux, rewards, term, trunc)
+            me.step(state, np.array(acts, dtype=np.float64), live, me.params, me.aux, rewards, term, trunc, np.empty(0))
             assert _bits(rewards).tolist() == _bits([r[a] for a in me.agent_names]).tolist()
             assert term.tolist() == [te[a] for a in me.agent_names] == [False, False]
             assert trunc.tolist() == [tr[a] for a in me.agent_names]

@@ -13,18 +13,14 @@ from envs.minigolf_v0 import (
     OUTCOME_NONE,
     OUTCOME_OVERSHOOT,
     OUTCOME_SHORT,
-    S_COUNTER,
     S_DISTANCE,
-    S_KEY,
     S_NOISE,
     S_OUTCOME,
     S_PUTTS,
     S_SPEED,
     STATE_SIZE,
     MiniGolfEnv,
-    counter_uniform,
     episode_holed,
-    key_of_uniform,
     make_minigolf_params,
     minigolf_deceleration,
     minigolf_noise,
@@ -47,9 +43,9 @@ RHO = 5.0 / 7.0 * 0.131 * 9.81  # 0.9179357...
 VC2 = (2 * 0.10 - 0.02135) ** 2 * 9.81 / (2 * 0.02135)  # 7.3324173...
 
 
-def _state(d, key=0.0):
+def _state(d):
     st = np.zeros(STATE_SIZE)
-    minigolf_reset(st, d, key, PARAMS)
+    minigolf_reset(st, d, PARAMS)
     return st
 
 
@@ -102,7 +98,7 @@ def test_short_putt_stops_where_the_formula_says():
     assert st[S_DISTANCE] == pytest.approx(5.0 - 2.2**2 / (2 * RHO), rel=1e-13)
     st = np.zeros(STATE_SIZE)
     p = make_minigolf_params(putter_length=0.8)
-    minigolf_reset(st, 5.0, 0.0, p)
+    minigolf_reset(st, 5.0, p)
     minigolf_putt(st, 2.0, 0.0, p)
     assert st[S_SPEED] == pytest.approx(1.6)
     assert st[S_DISTANCE] == pytest.approx(5.0 - 1.6**2 / (2 * RHO), rel=1e-13)
@@ -132,7 +128,7 @@ def test_hole_and_overshoot_windows():
     # Far past the hole: the observed distance is capped at the green's 20.
     p = make_minigolf_params(max_action=100.0)
     st = np.zeros(STATE_SIZE)
-    minigolf_reset(st, 1.0, 0.0, p)
+    minigolf_reset(st, 1.0, p)
     assert minigolf_putt(st, 50.0, 0.0, p)[1] and st[S_DISTANCE] == 20.0
 
 
@@ -146,9 +142,9 @@ def test_action_clipping_and_reward_scale():
     assert a[S_SPEED] == 0.0 and a[S_DISTANCE] == 12.0  # a swing of 0 leaves the ball where it is
     p = make_minigolf_params(reward_scale=0.1)
     st = np.zeros(STATE_SIZE)
-    minigolf_reset(st, 5.0, 0.0, p)
+    minigolf_reset(st, 5.0, p)
     assert minigolf_putt(st, 2.0, 0.0, p)[0] == pytest.approx(-0.1)
-    minigolf_reset(st, 1.0, 0.0, p)
+    minigolf_reset(st, 1.0, p)
     assert minigolf_putt(st, 5.0, 0.0, p)[0] == pytest.approx(-10.0)
 
 
@@ -159,73 +155,43 @@ def test_truncation_after_max_putts():
         assert r == -1.0 and not term and trunc == (k == 20)
     p = make_minigolf_params(max_putts=3)
     st = np.zeros(STATE_SIZE)
-    minigolf_reset(st, 7.0, 0.0, p)
+    minigolf_reset(st, 7.0, p)
     assert [minigolf_putt(st, 0.0, 0.0, p)[2] for _ in range(3)] == [False, False, True]
 
 
 def test_step_is_noise_then_putt():
     rng = np.random.default_rng(1)
     for _ in range(50):
-        d, a, key = rng.uniform(0, 20), rng.uniform(0, 5), float(rng.integers(0, 2**53))
-        st, ref = _state(d, key), _state(d, key)
-        out = minigolf_step(st, a, PARAMS)
-        eps = minigolf_noise(ref, PARAMS)
-        assert out == minigolf_putt(ref, a, eps, PARAMS)
+        d, a, u = rng.uniform(0, 20), rng.uniform(0, 5), rng.random(1)
+        st, ref = _state(d), _state(d)
+        out = minigolf_step(st, a, PARAMS, u)
+        assert out == minigolf_putt(ref, a, minigolf_noise(u[0], PARAMS), PARAMS)
         np.testing.assert_array_equal(st, ref)
-        assert st[S_KEY] == key and st[S_COUNTER] >= 2
 
 
 # --------------------------------------------------------------------------------------------------
-# The counter-based noise
+# The noise: one uniform per putt, a truncated normal by inversion
 # --------------------------------------------------------------------------------------------------
-
-_M64 = (1 << 64) - 1
-
-
-def _splitmix64_reference(key, counter):
-    z = (key + (counter + 1) * 0x9E3779B97F4A7C15) & _M64
-    z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & _M64
-    z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & _M64
-    return z ^ (z >> 31)
-
-
-def test_counter_uniform_is_splitmix64():
-    # The first output of SplitMix64 seeded with 0 is 0xE220A8397B1DCDAF (Steele et al. 2014; Vigna).
-    assert _splitmix64_reference(0, 0) == 0xE220A8397B1DCDAF
-    assert counter_uniform(0.0, 0.0) == (0xE220A8397B1DCDAF >> 11) / 2.0**53
-    for key in (0, 1, 12345, 2**52 + 7, 2**53 - 1):
-        for c in (0, 1, 2, 99, 10**6):
-            assert counter_uniform(float(key), float(c)) == (_splitmix64_reference(key, c) >> 11) / 2.0**53
-
-
-def test_counter_uniform_statistics():
-    u = np.array([counter_uniform(4242.0, float(c)) for c in range(100_000)])
-    assert 0.0 <= u.min() and u.max() < 1.0
-    assert abs(u.mean() - 0.5) < 0.005 and abs(u.var() - 1 / 12) < 0.002
-    assert abs(np.corrcoef(u[:-1], u[1:])[0, 1]) < 0.01
 
 
 def test_noise_is_the_truncated_normal_of_the_source():
-    st = _state(10.0, key=77.0)
-    eps = np.array([minigolf_noise(st, PARAMS) for _ in range(40_000)])
+    rng = np.random.default_rng(77)
+    eps = np.array([minigolf_noise(u, PARAMS) for u in rng.random(40_000)])
     assert np.abs(eps).max() <= 1.0
     # N(0, 0.3) truncated to [-1, 1]: std 0.3 * truncnorm(-1/0.3, 1/0.3).std() = 0.298452
     assert abs(eps.mean()) < 0.006 and eps.std() == pytest.approx(0.298452, abs=0.004)
-    assert st[S_COUNTER] >= 2 * 40_000 and st[S_COUNTER] % 2 == 0
-    quiet = make_minigolf_params(sigma_noise=0.0)
-    st = _state(10.0, key=77.0)
-    assert minigolf_noise(st, quiet) == 0.0 and st[S_COUNTER] == 2.0
-
-
-def test_key_of_uniform():
-    assert key_of_uniform(0.0) == 0.0
-    assert key_of_uniform(0.5) == 2.0**52
-    assert key_of_uniform(np.nextafter(1.0, 0.0)) == 2.0**53 - 1
-    rng, _ = gymnasium.utils.seeding.np_random(3)
-    for _ in range(100):
-        u = rng.random()
-        k = key_of_uniform(u)
-        assert k == u * 2.0**53 and float(k).is_integer()
+    # the distribution function of the truncated normal, checked at a few points against erf
+    c = 1.0 / 0.3
+    lower = 0.5 * math.erfc(c / math.sqrt(2))
+    for x in (-0.6, -0.2, 0.0, 0.3, 0.8):
+        cdf = (0.5 * math.erfc(-x / 0.3 / math.sqrt(2)) - lower) / (1 - 2 * lower)
+        assert np.mean(eps <= x) == pytest.approx(cdf, abs=0.008)
+    # monotone in u, symmetric about u = 1/2, at the ends the bounds
+    us = np.linspace(0.0, 1.0 - 2**-53, 1001)
+    e = np.array([minigolf_noise(u, PARAMS) for u in us])
+    assert np.all(np.diff(e) > 0) and e[0] == -1.0 and e[-1] == pytest.approx(1.0)
+    assert minigolf_noise(0.5, PARAMS) == 0.0
+    assert minigolf_noise(0.3, make_minigolf_params(sigma_noise=0.0)) == 0.0
 
 
 # --------------------------------------------------------------------------------------------------
@@ -281,22 +247,25 @@ def test_render_mode_does_not_change_the_numbers():
     _assert_same(_parallel_episode(4, 4), _parallel_episode(4, 4, render_mode="rgb_array"))
 
 
-def test_reset_draws_exactly_one_uniform():
+def test_reset_draws_one_uniform_and_each_putt_one():
     for seed in range(5):
         e = minigolf_v0.parallel_env()
         obs, info = e.reset(seed=seed)
         ref, _ = gymnasium.utils.seeding.np_random(seed)
         u = ref.random()
         assert obs[G][0] == 20.0 * u == info[G]["distance"]
-        st = e.state_vector
-        assert st[S_KEY] == u * 2.0**53 and st[S_COUNTER] == 0.0 and st[S_OUTCOME] == OUTCOME_NONE
+        assert e.state_vector[S_OUTCOME] == OUTCOME_NONE
+        # a putt draws one uniform for its noise, the next of the env's generator
+        _, _, _, _, info = e.step({G: np.array([1.0])})
+        assert info[G]["noise"] == minigolf_noise(ref.random(), PARAMS)
         assert e.np_random.random() == ref.random()  # nothing else was drawn
         g = MiniGolfEnv()
         obs2, _ = g.reset(seed=seed)
         assert obs2[0] == obs[G][0]
-        # the option fixes the distance but still draws the uniform (for the noise key)
+        # the option fixes the distance and draws nothing
         e.reset(seed=seed, options={"distance": 3.5})
-        assert e.state_vector[S_DISTANCE] == 3.5 and e.state_vector[S_KEY] == u * 2.0**53
+        assert e.state_vector[S_DISTANCE] == 3.5
+        assert e.np_random.random() == gymnasium.utils.seeding.np_random(seed)[0].random()
 
 
 def test_unseeded_reset_continues_the_generator():
@@ -504,9 +473,11 @@ def test_rgb_array_render():
 def test_smc_learns_to_putt():
     """SMC-learning (5 samples, Table 2, 10 intervals) over 10 seeds x 2000 trials on the engine.
 
-    Measured: mean return of the first 10% of the trials -16.7, of the last 10% -8.2; holed 88% then
-    97% of the trials. Claimed: an improvement of at least 5 on average, every seed improving, and at
-    least 95% of the last trials holed.
+    Measured with this loop over seeds 0-59, in six blocks of ten: mean return of the first 10% of the trials -19.6, of the last 10% -10.1;
+    of the last trials 90.6% to 98.0% holed per block of ten seeds (the counter-based noise of
+    before the engine protocol's per-step uniforms gave 92.9% to 97.2%; this test once claimed 95%,
+    the value of its first block). Claimed: an improvement of at least 5 on average, every seed
+    improving, and at least 90% of the last trials holed.
     """
     e = minigolf_v0.parallel_env()
     eng = minigolf_v0.engine_env()
@@ -522,4 +493,4 @@ def test_smc_learns_to_putt():
     first, last = np.array(first), np.array(last)
     assert (last - first).mean() >= 5.0, (first.mean(), last.mean())
     assert np.all(last > first)
-    assert np.mean(holed) >= 0.95
+    assert np.mean(holed) >= 0.90
