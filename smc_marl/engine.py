@@ -37,7 +37,7 @@ from envs.engine_protocol import EngineEnv, MultiEngineEnv  # the records envs o
 from ._notice import CompileNotice
 from .discretization import grid_index
 
-__all__ = ["EngineEnv", "MultiEngineEnv", "run", "run_multi"]
+__all__ = ["EngineEnv", "MultiEngineEnv", "check_engine_env", "run", "run_multi"]
 
 
 # --------------------------------------------------------------------------------------------------
@@ -671,3 +671,88 @@ def run_multi(
         f"{type(ordered[0]).__name__} x{len(ordered)} on {env.name}",
     )  # fmt: skip
     return History(returns={name: returns[k] for k, name in enumerate(names)}, lengths=lengths)
+
+
+# --------------------------------------------------------------------------------------------------
+# Checking a new env against the PettingZoo path
+# --------------------------------------------------------------------------------------------------
+
+
+def check_engine_env(parallel_env, engine_env, make_agent, episodes=200, seed=0, *, learn=True):
+    """Check that the engine runs ``engine_env`` exactly as :func:`smc_marl.train` runs ``parallel_env``.
+
+    For an env of one's own (``docs/own_env.md``): builds one set of agents for each path with
+    ``make_agent``, runs ``episodes`` episodes on each with the same seeds and compares every
+    return, every episode length and every agent's final tables, trial counter and generator
+    state. A difference means that the two versions of the env draw their uniforms differently
+    (:mod:`envs.engine_protocol`) or compute different numbers.
+
+    Parameters
+    ----------
+    parallel_env : pettingzoo.ParallelEnv
+        The env as :func:`smc_marl.train` runs it.
+    engine_env : EngineEnv or MultiEngineEnv
+        The same env for :func:`run` (one agent) or :func:`run_multi`.
+    make_agent : callable
+        ``make_agent(name, observation_space, action_space) -> agent``, called once per agent name
+        and path; it must seed each agent the same way on both calls.
+    episodes : int, default 200
+    seed : int, default 0
+        The env's seed on both paths.
+    learn : bool, default True
+        False compares the greedy runs (:func:`smc_marl.evaluate`).
+
+    Returns
+    -------
+    History
+        The engine's run (equal to the PettingZoo path's).
+
+    Raises
+    ------
+    AssertionError
+        Naming the first agent and quantity that differ, and the first episode where they do.
+    ValueError
+        If the engine refuses the env or the agents (as :func:`run` would).
+    """
+    from .training import History, evaluate, train
+
+    names = list(parallel_env.possible_agents)
+
+    def agents():
+        return {n: make_agent(n, parallel_env.observation_space(n), parallel_env.action_space(n)) for n in names}
+
+    py_agents, engine_agents = agents(), agents()
+    history = (train if learn else evaluate)(parallel_env, py_agents, episodes, seed=seed)
+    if isinstance(engine_env, EngineEnv):
+        if len(names) != 1:
+            raise ValueError(f"an EngineEnv is one agent's, but {type(parallel_env).__name__} has agents {names}")
+        returns, lengths = run(engine_agents[names[0]], engine_env, episodes, seed=seed, learn=learn)
+        engine = History(returns={names[0]: returns}, lengths=lengths)
+    else:
+        engine = run_multi(engine_agents, engine_env, episodes, seed=seed, learn=learn)
+
+    def first_difference(a, b):
+        bad = np.flatnonzero(~((a == b) | (np.isnan(a) & np.isnan(b))))
+        return int(bad[0]) if bad.size else None
+
+    ep = first_difference(history.lengths, engine.lengths)
+    if ep is not None:
+        raise AssertionError(
+            f"episode lengths differ first at episode {ep}: {history.lengths[ep]} (PettingZoo) vs {engine.lengths[ep]} (engine)"
+        )
+    for n in names:
+        ep = first_difference(history.returns[n], engine.returns[n])
+        if ep is not None:
+            raise AssertionError(
+                f"{n!r}'s returns differ first at episode {ep}: {history.returns[n][ep]!r} (PettingZoo) vs "
+                f"{engine.returns[n][ep]!r} (engine)"
+            )
+        a, b = py_agents[n], engine_agents[n]
+        for field in type(a.tables)._fields:
+            if not np.array_equal(getattr(a.tables, field), getattr(b.tables, field), equal_nan=True):
+                raise AssertionError(f"{n!r}'s table {field!r} differs after the runs (the returns agree)")
+        if not np.array_equal(a.counters, b.counters):
+            raise AssertionError(f"{n!r}'s trial counter differs: {a.counters} vs {b.counters}")
+        if a.rng.bit_generator.state != b.rng.bit_generator.state:
+            raise AssertionError(f"{n!r}'s generator was drawn from differently on the two paths")
+    return engine
