@@ -12,6 +12,9 @@
   Gymnasium ``"smc_marl/SwingUpPendulum-v0"``.
 - :mod:`envs.bandit_v0`: continuous bandits (one state, one step, a known optimum) for testing and
   ablating the agents, one agent ``"agent_0"``; Gymnasium ``"smc_marl/Bandit-v0"``.
+- :mod:`envs.gym_pendulum_v0`, :mod:`envs.gym_mountain_car_v0`: Gymnasium's ``Pendulum-v1`` and
+  ``MountainCarContinuous-v0`` for the compiled engine (``engine_env()`` only; their Python path is
+  Gymnasium's own env through ``smc_marl.train_gym``), bit-identical to Gymnasium's.
 
 Importing this package registers the Gymnasium envs; it compiles nothing and does not import
 matplotlib (rendering imports it when first used).

@@ -484,8 +484,9 @@ def run(
         Any of the library's agents (any :class:`~smc_marl.protocols.EngineAgent`); its tables, trial
         counter and generator advance in place, so the agent afterwards is exactly as
         :func:`smc_marl.train` would have left it (and its :meth:`end_episode` is called).
-    env : EngineEnv
-        The env's compiled functions and parameters.
+    env : EngineEnv or MultiEngineEnv
+        The env's compiled functions and parameters; a MultiEngineEnv of one agent too (an env
+        whose reset draws more than one uniform, e.g. ``envs.gym_pendulum_v0``).
     episodes : int
         Number of episodes.
     seed : int or None
@@ -511,8 +512,16 @@ def run(
         Env steps per episode.
     """
     _check_episodes(episodes)
+    if isinstance(env, MultiEngineEnv) and env.n_agents == 1:
+        history = run_multi(
+            {env.agent_names[0]: agent}, env, episodes, seed, learn=learn, env_rng=env_rng, progress=progress,
+            chunk=chunk, fast=fast,
+        )  # fmt: skip
+        return history.returns[env.agent_names[0]], history.lengths
     if not isinstance(env, EngineEnv):
-        raise ValueError(f"env must be an EngineEnv (an env module's engine_env(...)), got {env!r}")
+        raise ValueError(
+            f"env must be an EngineEnv or a MultiEngineEnv of one agent (an env module's engine_env(...)), got {env!r}"
+        )
     disc = agent.discretizer
     if disc.discrete:
         raise ValueError("the engine needs a Box observation space (the agent's is Discrete)")

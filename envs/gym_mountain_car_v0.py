@@ -1,0 +1,114 @@
+"""Gymnasium's ``MountainCarContinuous-v0`` for the compiled engine: the same dynamics and draws, in numba.
+
+The Python path for this task is Gymnasium's own env, ``gymnasium.make("MountainCarContinuous-v0")``,
+through :func:`smc_marl.train_gym`; this module gives the compiled engine (:func:`smc_marl.engine.run`)
+the same task as an :class:`~envs.engine_protocol.EngineEnv`. It follows
+``gymnasium/envs/classic_control/continuous_mountain_car.py`` (Gymnasium 1.x) operation by
+operation, including its float32 state:
+
+* ``reset``: ``position = np_random.uniform(-0.6, -0.4)`` (one uniform), ``velocity = 0``, kept in
+  float64 until the first step (as Gymnasium's ``np.array([uniform, 0])``);
+* ``step(a)``: ``force = min(max(a, -1), 1)``; ``velocity += force * 0.0015 - 0.0025 cos(3
+  position)`` (``3 position`` rounded to float32 once the state is float32, NumPy 2's promotion),
+  clipped to ``[-0.07, 0.07]``; ``position += velocity``, clipped to ``[-1.2, 0.6]``
+  (and ``velocity = 0`` at the left wall when moving left); terminated when ``position >= 0.45``
+  and ``velocity >= 0``; reward ``100`` on reaching the flag, minus ``0.1 a**2`` every step (the
+  unclipped action); the state is then rounded to float32; truncated at step
+  ``max_episode_steps`` (999, the registered ``TimeLimit``, which truncates whether or not the
+  step also terminates);
+* the observation is the state rounded to float32.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from envs._checks import check_int
+from envs.engine_protocol import EngineEnv
+
+__all__ = ["GYMNASIUM_ID", "make_params", "engine_env", "mountain_car_reset", "mountain_car_step", "mountain_car_observe"]
+
+GYMNASIUM_ID = "MountainCarContinuous-v0"
+
+P_MAX_STEPS = 0
+P_SQUARE = 1  #: the exponent 2 of the action cost, read at run time (see mountain_car_step)
+S_POSITION, S_VELOCITY, S_T = range(3)
+STATE_SIZE = 3
+
+_MIN_ACTION, _MAX_ACTION = -1.0, 1.0
+_MIN_POSITION, _MAX_POSITION, _MAX_SPEED = -1.2, 0.6, 0.07
+_GOAL_POSITION, _GOAL_VELOCITY, _POWER = 0.45, 0.0, 0.0015
+
+
+def make_params(max_episode_steps=999):
+    """The parameters as a float64 array: the time limit (``[1, 10**6]``) and the exponent 2."""
+    return np.array([float(check_int("max_episode_steps", max_episode_steps, 1, 10**6)), 2.0])
+
+
+@njit(cache=True)
+def mountain_car_reset(state, params, aux, u):
+    """Start an episode from the one uniform ``u``: ``position = -0.6 + (-0.4 - -0.6) u``, at rest."""
+    state[S_POSITION] = -0.6 + (-0.4 - -0.6) * u
+    state[S_VELOCITY] = 0.0
+    state[S_T] = 0.0
+
+
+@njit(cache=True)
+def mountain_car_step(state, action, params, u):
+    """One ``env.step`` (see the module docs); ``u`` is empty (the env draws nothing per step)."""
+    position = state[S_POSITION]
+    velocity = state[S_VELOCITY]
+    force = min(max(action, _MIN_ACTION), _MAX_ACTION)
+    # after the first step Gymnasium's position is a float32 scalar, and 3 * position is float32 too
+    arg = np.float32(3 * position) if state[S_T] > 0.0 else 3 * position
+    velocity += force * _POWER - 0.0025 * math.cos(arg)
+    if velocity > _MAX_SPEED:
+        velocity = _MAX_SPEED
+    if velocity < -_MAX_SPEED:
+        velocity = -_MAX_SPEED
+    position += velocity
+    if position > _MAX_POSITION:
+        position = _MAX_POSITION
+    if position < _MIN_POSITION:
+        position = _MIN_POSITION
+    if position == _MIN_POSITION and velocity < 0:
+        velocity = 0.0
+    terminated = position >= _GOAL_POSITION and velocity >= _GOAL_VELOCITY
+    reward = 100.0 if terminated else 0.0
+    # math.pow(a, 2) as Gymnasium computes it: libm's pow, which for about one action in 500 is
+    # not a * a (to the last bit); a constant exponent 2 would let LLVM compile a * a instead
+    reward -= math.pow(action, params[P_SQUARE]) * 0.1
+    state[S_POSITION] = np.float32(position)
+    state[S_VELOCITY] = np.float32(velocity)
+    state[S_T] += 1.0
+    truncated = state[S_T] >= params[P_MAX_STEPS]  # TimeLimit's rule: also when the last step reaches the flag
+    return reward, terminated, truncated
+
+
+@njit(cache=True)
+def mountain_car_observe(state, obs):
+    """``(position, velocity)`` rounded to float32 (Gymnasium's observation)."""
+    obs[0] = np.float32(state[S_POSITION])
+    obs[1] = np.float32(state[S_VELOCITY])
+
+
+def engine_env(**params):
+    """``MountainCarContinuous-v0`` for :func:`smc_marl.engine.run`, with the keywords of :func:`make_params`."""
+    import gymnasium
+
+    spaces = gymnasium.make(GYMNASIUM_ID).unwrapped
+    return EngineEnv(
+        reset=mountain_car_reset,
+        step=mountain_car_step,
+        observe=mountain_car_observe,
+        params=make_params(**params),
+        aux=np.zeros(1),
+        state_size=STATE_SIZE,
+        obs_dim=2,
+        name="MountainCarContinuous-v0 (engine)",
+        observation_space=spaces.observation_space,
+        action_space=spaces.action_space,
+    )

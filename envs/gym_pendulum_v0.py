@@ -1,0 +1,115 @@
+"""Gymnasium's ``Pendulum-v1`` for the compiled engine: the same dynamics, draws and observations, in numba.
+
+The Python path for this task is Gymnasium's own env, ``gymnasium.make("Pendulum-v1")``, through
+:func:`smc_marl.train_gym`; this module gives the compiled engine (:func:`smc_marl.engine.run`)
+the same task as a :class:`~envs.engine_protocol.MultiEngineEnv` of one agent (its reset draws two
+uniforms, one more than an :class:`~envs.engine_protocol.EngineEnv` receives). It follows
+``gymnasium/envs/classic_control/pendulum.py`` (Gymnasium 1.x) operation by operation:
+
+* ``reset``: ``(theta, theta_dot) = np_random.uniform(low=-(pi, 1), high=(pi, 1))``, i.e. two
+  uniforms ``u0, u1`` and ``theta = -pi + 2 pi u0``, ``theta_dot = -1 + 2 u1``;
+* ``step(a)``: ``u = clip(a, -2, 2)``; cost ``angle_normalize(theta)**2 + 0.1 theta_dot**2 +
+  0.001 u**2``; ``theta_dot <- clip(theta_dot + (3 g / (2 l) sin(theta) + 3 / (m l**2) u) dt, -8,
+  8)``; ``theta <- theta + theta_dot dt``; reward ``-cost``; truncated after ``max_episode_steps``
+  (200, the registered ``TimeLimit``); never terminated;
+* the observation ``(cos theta, sin theta, theta_dot)`` rounded to float32, as Gymnasium returns it.
+
+With ``math.sin`` and NumPy's ``np.sin`` giving the same doubles (they do on the machines we test
+on; ``tests/test_gym_ports.py`` checks it first), the engine and ``train_gym`` give the same runs
+bit for bit.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from envs._checks import check_int, check_real
+from envs.engine_protocol import MultiEngineEnv
+
+__all__ = ["GYMNASIUM_ID", "make_params", "engine_env", "pendulum_reset", "pendulum_step", "pendulum_observe"]
+
+GYMNASIUM_ID = "Pendulum-v1"
+
+P_G, P_M, P_L, P_DT, P_MAX_SPEED, P_MAX_TORQUE, P_MAX_STEPS = range(7)
+S_THETA, S_THETA_DOT, S_T = range(3)
+STATE_SIZE = 3
+
+
+def make_params(g=10.0, max_episode_steps=200):
+    """The parameters as a float64 array: Gymnasium's ``g`` (in ``(0, 100]``), ``m = l = 1``,
+    ``dt = 0.05``, ``max_speed = 8``, ``max_torque = 2`` and the time limit (``[1, 10**6]``)."""
+    g = check_real("g", g, 0.0, 100.0, low_open=True)
+    steps = check_int("max_episode_steps", max_episode_steps, 1, 10**6)
+    return np.array([g, 1.0, 1.0, 0.05, 8.0, 2.0, float(steps)])
+
+
+@njit(cache=True)
+def _angle_normalize(x):
+    return ((x + math.pi) % (2 * math.pi)) - math.pi
+
+
+@njit(cache=True)
+def pendulum_reset(state, params, aux, u):
+    """Start an episode from the two uniforms ``u`` (``np_random.uniform(low=-high, high=high)``)."""
+    s = state[0]
+    s[S_THETA] = -math.pi + (math.pi - -math.pi) * u[0]
+    s[S_THETA_DOT] = -1.0 + (1.0 - -1.0) * u[1]
+    s[S_T] = 0.0
+
+
+@njit(cache=True)
+def pendulum_step(state, actions, live, params, aux, rewards, terminated, truncated, u):
+    """One ``env.step`` (see the module docs); ``u`` is empty (Pendulum-v1 draws nothing per step)."""
+    s = state[0]
+    th = s[S_THETA]
+    thdot = s[S_THETA_DOT]
+    g, m, l, dt = params[P_G], params[P_M], params[P_L], params[P_DT]
+    a = min(max(actions[0], -params[P_MAX_TORQUE]), params[P_MAX_TORQUE])
+    costs = _angle_normalize(th) ** 2 + 0.1 * thdot**2 + 0.001 * (a**2)
+    newthdot = thdot + (3 * g / (2 * l) * math.sin(th) + 3.0 / (m * l**2) * a) * dt
+    newthdot = min(max(newthdot, -params[P_MAX_SPEED]), params[P_MAX_SPEED])
+    s[S_THETA] = th + newthdot * dt
+    s[S_THETA_DOT] = newthdot
+    s[S_T] += 1.0
+    rewards[0] = -costs
+    terminated[0] = False
+    truncated[0] = s[S_T] >= params[P_MAX_STEPS]
+
+
+@njit(cache=True)
+def pendulum_observe(state, params, k, obs):
+    """``(cos theta, sin theta, theta_dot)`` as float32 values (Gymnasium's observation)."""
+    s = state[0]
+    obs[0] = np.float32(math.cos(s[S_THETA]))
+    obs[1] = np.float32(math.sin(s[S_THETA]))
+    obs[2] = np.float32(s[S_THETA_DOT])
+
+
+def _make_state():
+    return (np.zeros(STATE_SIZE),)
+
+
+def engine_env(**params):
+    """``Pendulum-v1`` for :func:`smc_marl.engine.run`, with the keywords of :func:`make_params`."""
+    import gymnasium
+
+    p = make_params(**params)
+    spaces = gymnasium.make(GYMNASIUM_ID).unwrapped
+    return MultiEngineEnv(
+        reset=pendulum_reset,
+        step=pendulum_step,
+        observe=pendulum_observe,
+        make_state=_make_state,
+        params=p,
+        aux=np.zeros(1),
+        n_agents=1,
+        obs_dim=3,
+        n_reset_uniforms=2,
+        agent_names=("pendulum",),
+        name="Pendulum-v1 (engine)",
+        observation_spaces=(spaces.observation_space,),
+        action_spaces=(spaces.action_space,),
+    )
