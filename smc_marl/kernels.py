@@ -27,6 +27,15 @@ child value from the neighbouring samples      :func:`interpolated_value`
 Boltzmann density over the samples' cells      :func:`cell_widths`, :func:`cell_bounds`, :func:`cell_boltzmann_weights`
 =============================================  ==========================================
 
+Samples in ``d`` action dimensions (arrays of shape ``(N, d)``, bounds ``(2, d)``):
+
+=============================================  ==========================================
+Eq. 6 per dimension: a box kernel per sample   :func:`box_kernel_bounds`, :func:`kernel_move`
+Eq. 5 with a Gaussian kernel (switch)          :func:`rule_of_thumb_bandwidth`, :func:`gaussian_move`,
+                                               :func:`standard_normal`, :func:`reflect_into`
+sorting by the first coordinate                :func:`sort_samples_by_first`
+=============================================  ==========================================
+
 The kernels of every decision (TD error, Boltzmann weights and draw, the weight update, N_eff)
 are compiled with ``inline="always"``: numba copies their code into the compiled function that calls
 them, so that one step of an agent is one compiled function with no calls (a call that passes
@@ -653,3 +662,206 @@ def cell_boltzmann_weights(samples, q, tau, low, high, out):
     else:
         boltzmann_weights(q, tau, out)
     return out
+
+
+# --------------------------------------------------------------------------------------------------
+# Samples in d action dimensions (a Box of shape (d,)): the kernels of the move, and their helpers.
+# A state's samples are an array of shape (N, d); the bounds an array of shape (2, d) (low, high).
+# --------------------------------------------------------------------------------------------------
+
+
+@njit(cache=True)
+def box_kernel_bounds(samples, bounds, width, order, column, col_left, col_right, left, right):
+    """Eq. 6 in each dimension: the box ``prod_j [left_ij, right_ij]`` of each sample's uniform kernel.
+
+    Parameters
+    ----------
+    samples : ndarray of float64, shape (N, d)
+        A state's samples, ``N >= 2``, in any order.
+    bounds : ndarray of float64, shape (2, d)
+        ``bounds[0]`` the lower and ``bounds[1]`` the upper action bounds.
+    width : float
+        Minimum kernel width as a fraction of each dimension's range, in ``[0, 1]``
+        (:func:`widen_kernels` per dimension); 0 is Eq. 6.
+    order : ndarray of int64, shape (N,)
+        Work space.
+    column, col_left, col_right : ndarray of float64, shape (N,)
+        Work space.
+    left, right : ndarray of float64, shape (N, d)
+        Written with the boxes (absolute positions).
+
+    Returns
+    -------
+    left, right
+
+    Notes
+    -----
+    In dimension ``j`` the samples' ``j``-th coordinates are sorted (a stable sort, so that ties
+    keep their order) and each gets Eq. 6's interval in that order
+    (:func:`uniform_kernel_bounds`: from the midpoint with its lower neighbour to the midpoint with
+    its upper one; the first and the last reach a whole gap outwards; truncated to the bounds).
+    The kernel of sample ``i`` is the product of its ``d`` intervals, a box whose half-widths per
+    dimension come from its nearest neighbours per dimension. The boxes of two samples that differ
+    in any coordinate have disjoint interiors (their intervals in that dimension do), so the
+    kernels do not overlap, as in the paper; unlike in 1-D they do not cover the domain (``N``
+    boxes of about ``(range / N)^d`` each). With ``d = 1`` and sorted samples this is exactly
+    :func:`uniform_kernel_bounds` (then :func:`widen_kernels`).
+    """
+    n, d = samples.shape
+    if bounds.shape[0] != 2 or bounds.shape[1] != d or left.shape != samples.shape or right.shape != samples.shape:
+        raise ValueError("box_kernel_bounds: bounds must have shape (2, d), left and right the samples' (N, d)")
+    if order.shape[0] != n or column.shape[0] != n or col_left.shape[0] != n or col_right.shape[0] != n:
+        raise ValueError("box_kernel_bounds: order, column, col_left and col_right must have shape (N,)")
+    for j in range(d):
+        for i in range(n):
+            column[i] = samples[i, j]
+        o = np.argsort(column, kind="mergesort")
+        for i in range(n):
+            order[i] = o[i]
+            col_left[i] = column[o[i]]
+        for i in range(n):
+            column[i] = col_left[i]  # the sorted column
+        lo = bounds[0, j]
+        hi = bounds[1, j]
+        uniform_kernel_bounds(column, lo, hi, col_left, col_right)
+        if width > 0.0:
+            widen_kernels(column, lo, hi, width * (hi - lo), col_left, col_right)
+        for i in range(n):
+            left[order[i], j] = col_left[i]
+            right[order[i], j] = col_right[i]
+    return left, right
+
+
+@njit(cache=True)
+def rule_of_thumb_bandwidth(samples, weights, bounds, silverman, width, out):
+    """The normal-reference bandwidth of a Gaussian kernel per dimension (Scott's or Silverman's rule).
+
+    Parameters
+    ----------
+    samples : ndarray of float64, shape (N, d)
+        A state's samples.
+    weights : ndarray of float64, shape (N,)
+        Their normalised weights (the density estimated is ``sum_i w_i K_h(a - a_i)``, Eq. 5).
+    bounds : ndarray of float64, shape (2, d)
+        Action bounds.
+    silverman : bool
+        Silverman's factor ``(4 / (d + 2))^(1 / (d + 4))`` (True) or Scott's 1 (False).
+    width : float
+        Floor of the bandwidth as a fraction of the range, in ``[0, 1]``: ``h_j >= width (high_j -
+        low_j) / sqrt(12)`` (the standard deviation of a uniform kernel ``width`` wide), so that
+        coincident samples still spread.
+    out : ndarray of float64, shape (d,)
+        Written with the bandwidths ``h_j``.
+
+    Returns
+    -------
+    out
+
+    Notes
+    -----
+    ``h_j = c sigma_j n^(-1 / (d + 4))``, with ``sigma_j`` the weighted standard deviation of the
+    ``j``-th coordinates and ``n`` the effective sample size ``1 / sum_i w_i^2`` (Eq. 3; Kish's
+    effective size of a weighted sample), ``c = (4 / (d + 2))^(1 / (d + 4))`` (Silverman 1986,
+    Eq. 4.14: optimal for a normal density and a normal kernel) or ``c = 1`` (Scott 1992, Eq.
+    6.42). Both rules are known to over-smooth a multimodal density; the paper's point about
+    over-dispersed Gaussian kernels (Sec. 3.3) applies.
+
+    References
+    ----------
+    B. W. Silverman. Density Estimation for Statistics and Data Analysis. Chapman and Hall, 1986.
+
+    D. W. Scott. Multivariate Density Estimation. Wiley, 1992.
+    """
+    n, d = samples.shape
+    if weights.shape[0] != n or bounds.shape[0] != 2 or bounds.shape[1] != d or out.shape[0] != d:
+        raise ValueError("rule_of_thumb_bandwidth: weights must have shape (N,), bounds (2, d), out (d,)")
+    total2 = 0.0
+    for i in range(n):
+        total2 += weights[i] * weights[i]
+    n_eff = 1.0 / total2 if total2 > 0.0 else 1.0
+    c = (4.0 / (d + 2.0)) ** (1.0 / (d + 4.0)) if silverman else 1.0
+    shrink = c * n_eff ** (-1.0 / (d + 4.0))
+    for j in range(d):
+        mean = 0.0
+        for i in range(n):
+            mean += weights[i] * samples[i, j]
+        var = 0.0
+        for i in range(n):
+            dx = samples[i, j] - mean
+            var += weights[i] * dx * dx
+        h = shrink * np.sqrt(max(var, 0.0))
+        floor = width * (bounds[1, j] - bounds[0, j]) / np.sqrt(12.0)
+        out[j] = h if h > floor else floor
+    return out
+
+
+@njit(cache=True, inline="always")
+def reflect_into(x, low, high):
+    """``x`` reflected at the bounds until it lies in ``[low, high]`` (a reflected kernel keeps its mass inside)."""
+    span = high - low
+    y = (x - low) % (2.0 * span)
+    if y > span:
+        y = 2.0 * span - y
+    return low + y
+
+
+@njit(cache=True, inline="always")
+def standard_normal(u1, u2):
+    """A standard normal from two uniforms in ``[0, 1)`` (Box and Muller 1958, the cosine half)."""
+    return np.sqrt(-2.0 * np.log(1.0 - u1)) * np.cos(2.0 * np.pi * u2)
+
+
+@njit(cache=True)
+def gaussian_move(parent, bandwidth, u, bounds, out):
+    """Eq. 5 with a Gaussian kernel: ``out = parent + h z`` reflected into the bounds.
+
+    Parameters
+    ----------
+    parent : ndarray of float64, shape (d,)
+        The parent sample.
+    bandwidth : ndarray of float64, shape (d,)
+        ``h_j`` per dimension (:func:`rule_of_thumb_bandwidth`).
+    u : ndarray of float64, shape (2 d,)
+        Two uniforms per dimension (:func:`standard_normal`).
+    bounds : ndarray of float64, shape (2, d)
+        Action bounds.
+    out : ndarray of float64, shape (d,)
+        Written with the child.
+    """
+    d = parent.shape[0]
+    if bandwidth.shape[0] != d or u.shape[0] != 2 * d or bounds.shape[0] != 2 or bounds.shape[1] != d or out.shape[0] != d:
+        raise ValueError("gaussian_move: bandwidth and out must have shape (d,), u (2 d,), bounds (2, d)")
+    for j in range(d):
+        z = standard_normal(u[2 * j], u[2 * j + 1])
+        out[j] = reflect_into(parent[j] + bandwidth[j] * z, bounds[0, j], bounds[1, j])
+    return out
+
+
+@njit(cache=True)
+def sort_samples_by_first(actions, values, weights, counts):
+    """Sort a state's samples of shape (N, d) by their first coordinate, carrying the rest (in place).
+
+    A stable insertion sort, :func:`sort_samples` on the rows; with ``d = 1`` the same order.
+    """
+    n, d = actions.shape
+    row = np.empty(d)
+    for i in range(1, n):
+        for k in range(d):
+            row[k] = actions[i, k]
+        v = values[i]
+        w = weights[i]
+        c = counts[i]
+        j = i - 1
+        while j >= 0 and actions[j, 0] > row[0]:
+            for k in range(d):
+                actions[j + 1, k] = actions[j, k]
+            values[j + 1] = values[j]
+            weights[j + 1] = weights[j]
+            counts[j + 1] = counts[j]
+            j -= 1
+        for k in range(d):
+            actions[j + 1, k] = row[k]
+        values[j + 1] = v
+        weights[j + 1] = w
+        counts[j + 1] = c
+    return actions

@@ -65,6 +65,8 @@ __all__ = [
     "EngineAgent",
     "SMCTables",
     "SMCHyperparameters",
+    "SMCTablesND",
+    "SMCHyperparametersND",
     "SarsaTables",
     "SarsaHyperparameters",
     "TileCodingTables",
@@ -160,6 +162,33 @@ class SMCTables(NamedTuple):
     state_visits: np.ndarray
 
 
+class SMCTablesND(NamedTuple):
+    """:class:`~smc_marl.agents.smc.SMCLearner`'s tables for samples in ``d`` action dimensions
+    (an action space of shape ``(d,)``, ``d > 1``, or ``action_kernel="gaussian"``): the fields of
+    :class:`SMCTables`, with ``actions`` of shape (n_states, N, d), and the work space of the move."""
+
+    #: ``A(s)``: the sampled actions of each state, sorted by their first coordinate, shape (n_states, N, d).
+    actions: np.ndarray
+    weights: np.ndarray
+    cum_weights: np.ndarray
+    values: np.ndarray
+    #: Work space of a resampling, shape (5, N).
+    scratch: np.ndarray
+    parents: np.ndarray
+    visits: np.ndarray
+    recent_visits: np.ndarray
+    tempering: np.ndarray
+    state_visits: np.ndarray
+    #: The action bounds (fixed), ``bounds[0]`` low and ``bounds[1]`` high, shape (2, d).
+    bounds: np.ndarray
+    #: Work space of the move: the children, the kernels' lower and upper corners, shape (3, N, d).
+    move_scratch: np.ndarray
+    #: Work space: the Gaussian kernel's bandwidth per dimension, shape (d,).
+    bandwidth: np.ndarray
+    #: Work space: a sort order, int64, shape (N,).
+    order: np.ndarray
+
+
 class SarsaTables(NamedTuple):
     """:class:`~smc_marl.agents.discrete_sarsa.DiscreteSarsa`'s tables."""
 
@@ -249,6 +278,40 @@ class SMCHyperparameters(NamedTuple):
     ess_per_visit: float
     #: ``weight_measure="cells"``
     cell_weights: float
+
+
+class SMCHyperparametersND(NamedTuple):
+    """The hyperparameters of :class:`SMCTablesND`'s agent: those of :class:`SMCHyperparameters`
+    (``low`` and ``high`` are those of the first dimension; the bounds are in the tables) and the
+    kernel switches."""
+
+    alpha0: float
+    alpha_decay: float
+    gamma: float
+    tau0: float
+    tau_decay: float
+    sigma: float
+    literal_weights: float
+    parent_kernel: float
+    low: float
+    high: float
+    per_visit: float
+    child_visits: float
+    ess_tempering: float
+    ess_target: float
+    ess_decay: float
+    resample_min_visits: float
+    uniform_resampled_weights: float
+    min_width: float
+    interpolate_children: float
+    weighted_gate: float
+    keep_best: float
+    ess_per_visit: float
+    cell_weights: float
+    #: ``action_kernel="gaussian"``
+    gaussian_kernel: float
+    #: ``bandwidth="silverman"`` (else Scott's rule)
+    silverman: float
 
 
 class SarsaHyperparameters(NamedTuple):

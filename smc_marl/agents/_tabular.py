@@ -26,7 +26,7 @@ import numbers
 
 import numpy as np
 
-from .._validation import action_bounds, check_real
+from .._validation import action_bounds, action_box, check_real
 from ..discretization import StateDiscretizer
 from ..protocols import AgentFunctions, EpisodeState
 from ..schedules import decayed
@@ -49,11 +49,20 @@ class TabularAgent:
     n_update_uniforms = 0
     #: names of the fields of ``tables`` fixed by the hyperparameters (a loaded checkpoint must match them)
     constant_tables = ()
+    #: the most action dimensions the agent takes (``None``: any); the action space is a ``Box`` of shape ``(d,)``
+    max_action_dims = 1
 
     def __init__(self, observation_space, action_space, *, n_intervals, alpha0, alpha_decay, gamma, seed):
         self.observation_space = observation_space
         self.action_space = action_space
-        self.low, self.high = action_bounds(action_space)
+        #: the action bounds, float64 arrays of shape ``(d,)`` (any ``d``; :attr:`low`, :attr:`high` are scalars for d = 1)
+        self.action_low, self.action_high = action_box(action_space, self.max_action_dims, type(self).__name__)
+        #: ``d``, the action dimensions (the action space's shape is ``(d,)``)
+        self.action_dims = int(self.action_low.shape[0])
+        if self.action_dims == 1:
+            self._low, self._high = action_bounds(action_space)
+        else:
+            self._low = self._high = None
         self.discretizer = StateDiscretizer(observation_space, n_intervals)
         self.n_intervals = n_intervals
         self.n_states = self.discretizer.n_states
@@ -73,6 +82,27 @@ class TabularAgent:
         self._current = None  # (s_t, index of a_t)
         self._pending = None  # (s_{t+1}, index of a_{t+1}) chosen by learn
         self._direct = None  # the functions' compiled code for this agent's records (see _calls)
+
+    @property
+    def low(self) -> float:
+        """The lower action bound, a float (actions of shape ``(1,)``; ``ValueError`` for ``d > 1``, see :attr:`action_low`)."""
+        if self._low is None:
+            raise ValueError(self._scalar_bounds_error())
+        return self._low
+
+    @property
+    def high(self) -> float:
+        """The upper action bound, a float (actions of shape ``(1,)``; ``ValueError`` for ``d > 1``, see :attr:`action_high`)."""
+        if self._high is None:
+            raise ValueError(self._scalar_bounds_error())
+        return self._high
+
+    def _scalar_bounds_error(self):
+        return (
+            f"{type(self).__name__} has actions of shape ({self.action_dims},), so no scalar bounds low/high "
+            f"(use action_low, action_high); the compiled engine (smc_marl.engine) takes actions of shape (1,) "
+            f"only: train it with smc_marl.train or smc_marl.train_gym"
+        )
 
     # ------------------------------------------------------------------ acting
     @property
@@ -117,7 +147,7 @@ class TabularAgent:
         return d[3]
 
     def act(self, obs, greedy=False):
-        """The action for observation ``obs``, an array of shape ``(1,)``.
+        """The action for observation ``obs``, an array of shape ``(d,)`` (``(1,)`` for 1-D actions).
 
         Parameters
         ----------
@@ -131,14 +161,20 @@ class TabularAgent:
         f, tables, hp = self._calls(), self.tables, self.hyperparameters
         if greedy:
             i = f.greedy(tables, s)
-            return np.array([f.action_of(tables, hp, s, i)])
+            return self._action_array(f.action_of(tables, hp, s, i))
         if self._pending is not None and self._pending[0] == s:
             i = self._pending[1]
         else:
             i = f.select(tables, hp, self.counters[0], s, self._uniforms(self.n_select_uniforms))
         self._pending = None
         self._current = (s, i)
-        return np.array([f.action_of(tables, hp, s, i)])
+        return self._action_array(f.action_of(tables, hp, s, i))
+
+    def _action_array(self, a):
+        """``action_of``'s result as a new array of shape ``(d,)``: a float for d = 1, a row of the tables otherwise."""
+        if self.action_dims == 1:
+            return np.array([a])
+        return np.array(a, dtype=np.float64)
 
     def learn(self, reward, next_obs, terminated, truncated=False):
         """Learn from the transition that followed the last :meth:`act`.

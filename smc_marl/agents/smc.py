@@ -26,12 +26,16 @@ from ..kernels import (
     td_update,
     uniform_kernel_bounds,
     cell_bounds,
+    box_kernel_bounds,
+    gaussian_move,
+    rule_of_thumb_bandwidth,
+    sort_samples_by_first,
 )
-from ..protocols import AgentFunctions, SMCHyperparameters, SMCTables, record
+from ..protocols import AgentFunctions, SMCHyperparameters, SMCHyperparametersND, SMCTables, SMCTablesND, record
 from ..schedules import decayed
 from ._tabular import MAX_CHOICES, STEP_SIZES, TabularAgent, check_table_size, schedule_checks
 
-__all__ = ["SMCLearner", "smc_resample_state", "PAPER", "DEFAULTS", "GAMES", "SMCTables", "SMCHyperparameters"]
+__all__ = ["SMCLearner", "smc_resample_state", "smc_resample_state_nd", "PAPER", "DEFAULTS", "GAMES", "SMCTables", "SMCHyperparameters"]
 
 #: the stored tempering solution of a state whose weights are greedy (the solver returns inf)
 _GREEDY_B = 1e300
@@ -42,6 +46,8 @@ TEMPERATURES = ("schedule", "ess")
 RESAMPLED_WEIGHTS = ("boltzmann", "uniform")
 CHILD_VALUES = ("parent", "interpolate")
 GREEDY = ("weight", "value")
+ACTION_KERNELS = ("box", "gaussian")
+BANDWIDTHS = ("silverman", "scott")
 WEIGHT_MEASURES = ("samples", "cells")
 RESAMPLE_GATES = ("all", "weighted")
 
@@ -190,6 +196,107 @@ def smc_resample_state(
 
 
 @njit(cache=True)
+def smc_resample_state_nd(
+    actions, values, weights, visits, tau, u_comb, u_move, parent_kernel, bounds, scratch, parents,
+    move_scratch, bandwidth, order, min_width=0.0, child_visits=0.0, uniform_weights=False, keep_best=False,
+    gaussian=False, silverman=True,
+):  # fmt: skip
+    """:func:`smc_resample_state` for samples in ``d`` action dimensions, in place.
+
+    Parameters
+    ----------
+    actions : ndarray of float64, shape (N, d)
+        The state's samples ``A(s)``, sorted by their first coordinate.
+    values, weights, visits, tau, u_comb, parents, child_visits, uniform_weights, keep_best
+        As in :func:`smc_resample_state`.
+    u_move : ndarray of float64, shape (N d,) or (2 N d,)
+        The move's uniforms: child ``k`` uses ``u_move[k d : (k + 1) d]`` (box kernel) or
+        ``u_move[2 k d : 2 (k + 1) d]`` (Gaussian kernel).
+    parent_kernel : bool
+        The box kernels are computed on the samples before resampling (True) or on the resampled
+        set (False); the Gaussian kernel is always its parent's.
+    bounds : ndarray of float64, shape (2, d)
+        Action bounds.
+    scratch : ndarray of float64, shape (5, N)
+        Work space.
+    move_scratch : ndarray of float64, shape (3, N, d)
+        Work space (children, boxes' lower and upper corners).
+    bandwidth : ndarray of float64, shape (d,)
+        Work space (the Gaussian bandwidths).
+    order : ndarray of int64, shape (N,)
+        Work space.
+    min_width : float, default 0
+        Minimum kernel width as a fraction of each dimension's range (box), or the floor of the
+        Gaussian bandwidth (:func:`~smc_marl.kernels.rule_of_thumb_bandwidth`).
+    gaussian : bool, default False
+        Move each child by a Gaussian kernel around its parent (Eq. 5 with ``K`` normal, bandwidth
+        by Silverman's or Scott's rule, reflected into the bounds) instead of the box of
+        :func:`~smc_marl.kernels.box_kernel_bounds`.
+    silverman : bool, default True
+        Silverman's rule (else Scott's) for the Gaussian bandwidth.
+
+    Notes
+    -----
+    The steps of :func:`smc_resample_state`; the samples are sorted by their first coordinate at
+    the end. With ``d = 1`` and the box kernel every number is the same as
+    :func:`smc_resample_state`'s (``tests/test_multidim.py``).
+    """
+    n, d = actions.shape
+    cum = scratch[0]
+    new_v = scratch[4]
+    new_a = move_scratch[0]
+    left = move_scratch[1]
+    right = move_scratch[2]
+    if u_move.shape[0] != (2 * n * d if gaussian else n * d):
+        raise ValueError("smc_resample_state_nd: u_move must have N d uniforms (box) or 2 N d (gaussian)")
+    cumulative_weights(weights, cum)
+    if gaussian:
+        rule_of_thumb_bandwidth(actions, weights, bounds, silverman, min_width, bandwidth)
+    systematic_resample(cum, u_comb, parents)
+    if gaussian:
+        for k in range(n):
+            gaussian_move(actions[parents[k]], bandwidth, u_move[2 * k * d : 2 * (k + 1) * d], bounds, new_a[k])
+    elif parent_kernel:
+        box_kernel_bounds(actions, bounds, min_width, order, scratch[1], scratch[2], scratch[3], left, right)
+        for k in range(n):
+            p = parents[k]
+            for j in range(d):
+                new_a[k, j] = kernel_move(left[p, j], right[p, j], u_move[k * d + j])
+    else:
+        for k in range(n):
+            for j in range(d):
+                new_a[k, j] = actions[parents[k], j]
+        box_kernel_bounds(new_a, bounds, min_width, order, scratch[1], scratch[2], scratch[3], left, right)
+        for k in range(n):
+            for j in range(d):
+                new_a[k, j] = kernel_move(left[k, j], right[k, j], u_move[k * d + j])
+    for k in range(n):
+        new_v[k] = values[parents[k]]
+    for k in range(n):
+        weights[k] = child_visits * visits[parents[k]]  # weights reused for the children's counts
+    if keep_best:
+        best = np.argmax(values)
+        for k in range(n):
+            if parents[k] == best:
+                for j in range(d):
+                    new_a[k, j] = actions[best, j]
+                new_v[k] = values[best]
+                weights[k] = visits[best]
+                break
+    for k in range(n):
+        for j in range(d):
+            actions[k, j] = new_a[k, j]
+        values[k] = new_v[k]
+        visits[k] = weights[k]
+    if uniform_weights:
+        for k in range(n):
+            weights[k] = 1.0 / n
+    else:
+        boltzmann_weights(values, tau, weights)
+    sort_samples_by_first(actions, values, weights, visits)
+
+
+@njit(cache=True)
 def _smc_select(tables, hp, n_trials, s, u):
     return select_by_weight(tables.cum_weights[s], u[0])
 
@@ -282,6 +389,71 @@ def _smc_update(tables, hp, n_trials, s, i, reward, s2, i2, terminal, u):
     return i2
 
 
+@njit(cache=True)
+def _smc_update_nd(tables, hp, n_trials, s, i, reward, s2, i2, terminal, u):
+    """:func:`_smc_update` for :class:`~smc_marl.protocols.SMCTablesND` (no cell weights, no interpolation)."""
+    actions, weights, cum, q, scratch = tables.actions, tables.weights, tables.cum_weights, tables.values, tables.scratch
+    visits, fresh, tempering, state_visits = tables.visits, tables.recent_visits, tables.tempering, tables.state_visits
+    n = actions.shape[1]
+    if hp.per_visit != 0.0:
+        alpha = decayed(hp.alpha0, hp.alpha_decay, visits[s, i])
+    else:
+        alpha = decayed(hp.alpha0, hp.alpha_decay, n_trials)
+    if hp.per_visit != 0.0:
+        visits[s, i] += 1.0
+    if hp.resample_min_visits > 0.0:
+        fresh[s, i] += 1.0
+    if hp.ess_per_visit != 0.0:
+        state_visits[s] += 1.0
+    tau = decayed(hp.tau0, hp.tau_decay, n_trials)
+    # critic (Eq. 1)
+    old = q[s, i]
+    q[s, i] = td_update(old, sarsa_target(reward, hp.gamma, q[s2, i2], terminal), alpha)
+    # actor: importance weights (Eq. 2)
+    w = weights[s]
+    tempered = hp.ess_tempering != 0.0
+    if tempered:
+        count = state_visits[s] if hp.ess_per_visit != 0.0 else n_trials
+        target = max(1.0, n * decayed(hp.ess_target, hp.ess_decay, count))
+        b = ess_tempered_weights(q[s], target, tempering[s], scratch[0], w)
+        tempering[s] = min(b, _GREEDY_B)
+    elif hp.literal_weights != 0.0:
+        dq = scratch[0]
+        for j in range(n):
+            dq[j] = 0.0
+        dq[i] = q[s, i] - old
+        importance_weight_update(w, dq, tau)
+    else:
+        boltzmann_weights(q[s], tau, w)
+    # resampling when N_eff / N < sigma (Eq. 3), and each sample has been updated often enough
+    resampled = effective_sample_size(w) / n < hp.sigma
+    if resampled and hp.resample_min_visits > 0.0:
+        for j in range(n):
+            if fresh[s, j] < hp.resample_min_visits and (hp.weighted_gate == 0.0 or w[j] > 0.0):
+                resampled = False
+                break
+    if resampled:
+        if tempered:
+            spread = _maximum(q[s]) - _minimum(q[s])
+            tau = spread / b if (b > 0.0 and b < _GREEDY_B and spread > 0.0) else 1.0
+        smc_resample_state_nd(
+            actions[s], q[s], w, visits[s], tau, u[0], u[2:], hp.parent_kernel != 0.0, tables.bounds, scratch,
+            tables.parents, tables.move_scratch, tables.bandwidth, tables.order, hp.min_width, hp.child_visits,
+            hp.uniform_resampled_weights != 0.0, hp.keep_best != 0.0, hp.gaussian_kernel != 0.0, hp.silverman != 0.0,
+        )  # fmt: skip
+        for j in range(n):
+            fresh[s, j] = 0.0
+    cumulative_weights(w, cum[s])
+    if resampled and (not terminal) and s2 == s:
+        i2 = select_by_weight(cum[s], u[1])
+    return i2
+
+
+@njit(cache=True)
+def _smc_action_nd(tables, hp, s, i):
+    return tables.actions[s, i]
+
+
 class SMCLearner(TabularAgent):
     r"""SMC-learning (Algorithm 1 of Lazaric, Restelli and Bonarini, NIPS 2007).
 
@@ -298,7 +470,10 @@ class SMCLearner(TabularAgent):
     observation_space : gymnasium.spaces.Box or gymnasium.spaces.Discrete
         Discretized by :class:`smc_marl.discretization.StateDiscretizer`.
     action_space : gymnasium.spaces.Box
-        Bounded, shape ``(1,)``.
+        Bounded, shape ``(d,)``, ``d >= 1``. With ``d = 1`` (and ``action_kernel="box"``) the agent is
+        the 1-D agent, bit for bit; with ``d > 1`` the samples are points of the box and the move uses
+        ``action_kernel`` (see "Samples in d dimensions" in Notes). The compiled engine takes
+        ``d = 1`` only.
     n_samples : int, default 10
         ``N >= 2`` samples per state (the paper: 5 and 10).
     alpha0, alpha_decay : float, default 0.5, 0.01
@@ -362,7 +537,16 @@ class SMCLearner(TabularAgent):
         (:func:`~smc_marl.kernels.cell_boltzmann_weights`: the Boltzmann *density* on
         ``[low, high]``, however the samples are placed); a resampling's children then move
         inside their parent's cell (``cell_kernels`` of :func:`smc_resample_state`), i.e. they
-        are drawn from that piecewise uniform density. Needs ``temperature="schedule"``.
+        are drawn from that piecewise uniform density. Needs ``temperature="schedule"``; 1-D only.
+    action_kernel : {"box", "gaussian"}, default "box"
+        The kernel of the move (Eq. 5). ``"box"``: Eq. 6 in each dimension
+        (:func:`~smc_marl.kernels.box_kernel_bounds`), which is Eq. 6 itself for ``d = 1``.
+        ``"gaussian"``: a normal kernel around the parent with a rule-of-thumb bandwidth per
+        dimension (:func:`~smc_marl.kernels.rule_of_thumb_bandwidth`, floored by ``min_width``),
+        reflected into the bounds; needs ``move_kernel="parent"`` and runs on the d-dimensional
+        path even for ``d = 1``.
+    bandwidth : {"silverman", "scott"}, default "silverman"
+        The rule of the Gaussian kernel's bandwidth (Silverman 1986; Scott 1992).
     n_intervals : int or sequence of int, default 10
         Intervals per observation variable.
     seed : int, numpy.random.SeedSequence or None
@@ -418,6 +602,17 @@ class SMCLearner(TabularAgent):
     or not it resamples, so the number of draws per step is fixed. This list is the paper's agent
     (:meth:`paper`).
 
+    **Samples in d dimensions** (:attr:`vector_path`: an action space of shape ``(d,)``, ``d > 1``,
+    or ``action_kernel="gaussian"``): the tables are :class:`~smc_marl.protocols.SMCTablesND`, the
+    samples of a state an array of shape ``(N, d)`` sorted by their first coordinate. Weights,
+    ``N_eff``, the systematic resampling and the critic are the 1-D agent's; the move draws each
+    child in a box, the product of Eq. 6's intervals of its parent's coordinates (each dimension
+    sorted on its own), or from the Gaussian kernel. Each :meth:`learn` draws ``N d + 2`` uniforms
+    (box) or ``2 N d + 2`` (Gaussian: Box-Muller). ``weight_measure="cells"`` and
+    ``child_value="interpolate"`` read neighbours on a line and are refused. With ``d = 1`` and
+    the box kernel the d-dimensional path gives the 1-D agent's numbers bit for bit
+    (``tests/test_multidim.py``).
+
     **Beyond the paper.** Each switch below is off in :data:`PAPER`; the defaults turn on the ones
     that the ablation (``examples/ablation.py``, README) supported:
 
@@ -467,6 +662,7 @@ class SMCLearner(TabularAgent):
     """
 
     n_select_uniforms = 1
+    max_action_dims = None
     #: the compiled functions (:mod:`smc_marl.protocols`); ``greedy="value"`` replaces ``greedy``
     functions = AgentFunctions(select=_smc_select, update=_smc_update, greedy=_smc_greedy, action_of=_smc_action)
 
@@ -498,8 +694,11 @@ class SMCLearner(TabularAgent):
         child_value="parent",
         greedy="value",
         weight_measure="samples",
+        action_kernel="box",
+        bandwidth="silverman",
         n_intervals=10,
         seed=None,
+        _vector_path=False,
     ):
         super().__init__(
             observation_space,
@@ -542,6 +741,13 @@ class SMCLearner(TabularAgent):
             )
         if self.greedy == "value":
             self.functions = SMCLearner.functions._replace(greedy=_smc_greedy_value)
+        self.action_kernel = check_choice("action_kernel", action_kernel, ACTION_KERNELS)
+        self.bandwidth = check_choice("bandwidth", bandwidth, BANDWIDTHS)
+        #: the samples are arrays of shape (N, d) (:class:`~smc_marl.protocols.SMCTablesND`): d > 1, or the Gaussian kernel
+        self.vector_path = self.action_dims > 1 or self.action_kernel == "gaussian" or bool(_vector_path)
+        if self.vector_path:
+            self._init_vector_path()
+            return
         self.n_update_uniforms = self.n_samples + 2
         n_s, n = self.n_states, self.n_samples
         actions = np.sort(self.low + (self.high - self.low) * self.rng.random((n_s, n)), axis=1)
@@ -580,6 +786,59 @@ class SMCLearner(TabularAgent):
             keep_best=self.keep_best,
             ess_per_visit=self.ess_schedule == "visit",
             cell_weights=self.weight_measure == "cells",
+        )
+
+    def _init_vector_path(self):
+        """The tables, hyperparameters and functions of samples in ``d`` dimensions (:class:`SMCTablesND`)."""
+        for name, value, allowed in (
+            ("weight_measure", self.weight_measure, "samples"),
+            ("child_value", self.child_value, "parent"),
+        ):
+            if value != allowed:
+                raise ValueError(
+                    f"{name}={value!r} is defined for 1-D actions only (it reads the samples' neighbours on a "
+                    f"line); with an action space of shape ({self.action_dims},) or action_kernel='gaussian' use "
+                    f"{name}={allowed!r}"
+                )
+        if self.action_kernel == "gaussian" and self.move_kernel != "parent":
+            raise ValueError(
+                f"action_kernel='gaussian' moves each child around its parent; it needs move_kernel='parent', "
+                f"got move_kernel={self.move_kernel!r}"
+            )
+        n_s, n, d = self.n_states, self.n_samples, self.action_dims
+        check_table_size(self, "n_samples * action dimensions", n * d)
+        per_child = 2 * d if self.action_kernel == "gaussian" else d
+        self.n_update_uniforms = n * per_child + 2
+        low, high = self.action_low, self.action_high
+        actions = low + (high - low) * self.rng.random((n_s, n, d))
+        weights = np.full((n_s, n), 1.0 / n)
+        values = np.zeros((n_s, n))
+        visits = np.zeros((n_s, n))
+        for s in range(n_s):  # sorted by the first coordinate (with d = 1: np.sort's order)
+            sort_samples_by_first(actions[s], values[s], weights[s], visits[s])
+        self.tables = SMCTablesND(
+            actions=actions, weights=weights, cum_weights=np.cumsum(weights, axis=1), values=values,
+            scratch=np.zeros((5, n)), parents=np.zeros(n, dtype=np.int64), visits=visits,
+            recent_visits=np.zeros((n_s, n)), tempering=np.zeros(n_s), state_visits=np.zeros(n_s),
+            bounds=np.ascontiguousarray(np.stack([low, high])), move_scratch=np.zeros((3, n, d)),
+            bandwidth=np.zeros(d), order=np.zeros(n, dtype=np.int64),
+        )  # fmt: skip
+        self.constant_tables = ("bounds",)
+        self.hyperparameters = record(
+            SMCHyperparametersND,
+            alpha0=self.alpha0, alpha_decay=self.alpha_decay, gamma=self.gamma, tau0=self.tau0,
+            tau_decay=self.tau_decay, sigma=self.sigma, literal_weights=self.weight_update == "literal",
+            parent_kernel=self.move_kernel == "parent", low=low[0], high=high[0],
+            per_visit=self.step_size == "visit", child_visits=self.child_visits,
+            ess_tempering=self.temperature == "ess", ess_target=self.ess_target, ess_decay=self.ess_decay,
+            resample_min_visits=self.resample_min_visits,
+            uniform_resampled_weights=self.resampled_weights == "uniform", min_width=self.min_width,
+            interpolate_children=False, weighted_gate=self.resample_gate == "weighted", keep_best=self.keep_best,
+            ess_per_visit=self.ess_schedule == "visit", cell_weights=False,
+            gaussian_kernel=self.action_kernel == "gaussian", silverman=self.bandwidth == "silverman",
+        )  # fmt: skip
+        self.functions = AgentFunctions(
+            select=_smc_select, update=_smc_update_nd, greedy=self.functions.greedy, action_of=_smc_action_nd
         )
 
     @classmethod
@@ -639,9 +898,14 @@ class SMCLearner(TabularAgent):
     def table_problems(self):
         a, w, cum = self.actions, self.weights, self.tables.cum_weights
         out = []
-        if np.any(a < self.low) or np.any(a > self.high):
+        if self.vector_path:
+            if np.any(a < self.action_low) or np.any(a > self.action_high):
+                out.append(f"sample actions must lie in [{self.action_low}, {self.action_high}]")
+            if np.any(np.diff(a[:, :, 0], axis=1) < 0):
+                out.append("each state's sample actions must be sorted by their first coordinate")
+        elif np.any(a < self.low) or np.any(a > self.high):
             out.append(f"sample actions must lie in [{self.low}, {self.high}]")
-        if np.any(np.diff(a, axis=1) < 0):
+        if not self.vector_path and np.any(np.diff(a, axis=1) < 0):
             out.append("each state's sample actions must be sorted")
         if np.any(w < 0) or np.any(np.abs(w.sum(axis=1) - 1.0) > 1e-9):
             out.append("each state's weights must be >= 0 and sum to 1")
@@ -655,7 +919,8 @@ class SMCLearner(TabularAgent):
         return out
 
     def policy(self, obs):
-        """The particle policy in the cell of ``obs``: ``(actions, weights)``, copies of shape ``(N,)``."""
+        """The particle policy in the cell of ``obs``: ``(actions, weights)``, copies of shape ``(N,)``
+        (actions of shape ``(N, d)`` on the d-dimensional path, :attr:`vector_path`)."""
         s = self.discretizer(obs)
         return self.actions[s].copy(), self.weights[s].copy()
 
