@@ -11,7 +11,7 @@ from ..protocols import AgentFunctions, SarsaHyperparameters, SarsaTables, recor
 from ..schedules import decayed
 from ._tabular import MAX_CHOICES, STEP_SIZES, TabularAgent, check_table_size, schedule_checks
 
-__all__ = ["DiscreteSarsa", "evenly_spaced_actions", "boltzmann_select", "SarsaTables", "SarsaHyperparameters"]
+__all__ = ["DiscreteSarsa", "evenly_spaced_actions", "product_grid", "boltzmann_select", "SarsaTables", "SarsaHyperparameters"]
 
 
 def evenly_spaced_actions(low, high, n):
@@ -22,6 +22,30 @@ def evenly_spaced_actions(low, high, n):
     """
     width = (high - low) / n
     return low + width * (np.arange(n) + 0.5)
+
+
+def product_grid(low, high, k):
+    """The ``k^d`` points of the product of :func:`evenly_spaced_actions` per dimension.
+
+    Parameters
+    ----------
+    low, high : array_like of float, shape (d,)
+        Bounds per dimension.
+    k : int
+        Actions per dimension, ``>= 1``.
+
+    Returns
+    -------
+    ndarray of float64, shape (k**d, d)
+        Row ``i`` is the action of index ``i``; the last dimension varies fastest (C order).
+    """
+    low = np.asarray(low, dtype=np.float64).reshape(-1)
+    high = np.asarray(high, dtype=np.float64).reshape(-1)
+    if low.shape != high.shape or low.shape[0] < 1:
+        raise ValueError(f"low and high must have one shape (d,), d >= 1, got {low.shape} and {high.shape}")
+    axes = [evenly_spaced_actions(lo, hi, k) for lo, hi in zip(low, high)]
+    mesh = np.meshgrid(*axes, indexing="ij")
+    return np.ascontiguousarray(np.stack([m.reshape(-1) for m in mesh], axis=1))
 
 
 @njit(cache=True, inline="always")
@@ -73,10 +97,12 @@ class DiscreteSarsa(TabularAgent):
     observation_space : gymnasium.spaces.Box or gymnasium.spaces.Discrete
         Discretized by :class:`smc_marl.discretization.StateDiscretizer`.
     action_space : gymnasium.spaces.Box
-        Bounded, shape ``(1,)``.
+        Bounded, shape ``(d,)``, ``d >= 1``.
     n_actions : int, default 40
-        Number of actions ``>= 2``, at the centres of equal cells (:func:`evenly_spaced_actions`);
-        the paper uses 5, 10, 20 and 40.
+        Number of actions ``>= 2`` per dimension, at the centres of equal cells
+        (:func:`evenly_spaced_actions`); the paper uses 5, 10, 20 and 40. With ``d > 1`` the
+        actions are the ``n_actions^d`` points of the product grid (:func:`product_grid`), and
+        :attr:`n_actions` is that total (``actions_per_dimension`` the ``n_actions`` given).
     alpha0, alpha_decay : float, default 0.5, 0.01
         Learning rate schedule ``alpha(N) = alpha0 / (1 + alpha_decay N)`` (Table 2).
     step_size : {"trial", "visit"}, default "trial"
@@ -105,6 +131,7 @@ class DiscreteSarsa(TabularAgent):
     functions = AgentFunctions(select=_sarsa_select, update=_sarsa_update, greedy=_sarsa_greedy, action_of=_sarsa_action)
 
     constant_tables = ("actions",)
+    max_action_dims = None
 
     def __init__(
         self,
@@ -130,10 +157,22 @@ class DiscreteSarsa(TabularAgent):
             gamma=gamma,
             seed=seed,
         )
-        self.n_actions = check_table_size(self, "n_actions", check_int("n_actions", n_actions, 2, MAX_CHOICES))
+        k = check_int("n_actions", n_actions, 2, MAX_CHOICES)
+        d = self.action_dims
+        if d > 1 and k**d > MAX_CHOICES:
+            raise ValueError(
+                f"n_actions={k} per dimension in {d} dimensions makes {k**d:.3g} actions, more than {MAX_CHOICES:g}"
+            )
+        #: the actions per dimension (the ``n_actions`` given)
+        self.actions_per_dimension = k
+        #: the actions in all, ``actions_per_dimension ** d``
+        self.n_actions = check_table_size(self, "n_actions", k**d)
         self.step_size = check_choice("step_size", step_size, STEP_SIZES)
         self.tau0, self.tau_decay = schedule_checks(tau0, tau_decay)
-        self.action_values = evenly_spaced_actions(self.low, self.high, self.n_actions)
+        if d == 1:
+            self.action_values = evenly_spaced_actions(self.low, self.high, self.n_actions)
+        else:
+            self.action_values = product_grid(self.action_low, self.action_high, k)
         q = np.zeros((self.n_states, self.n_actions))
         visits = np.zeros((self.n_states, self.n_actions))
         #: the tables record (:class:`~smc_marl.protocols.SarsaTables`)
@@ -152,7 +191,8 @@ class DiscreteSarsa(TabularAgent):
     def policy(self, obs):
         """The Boltzmann policy it plays in the cell of ``obs`` at ``tau(N)``: ``(actions, probabilities)``.
 
-        The probabilities with which :meth:`act` draws its action (copies, shape ``(n_actions,)``).
+        The probabilities with which :meth:`act` draws its action (copies, shape ``(n_actions,)``; the
+        actions of shape ``(n_actions, d)`` for ``d > 1``).
         """
         s = self.discretizer(obs)
         tau = float(decayed(self.tau0, self.tau_decay, self.n_trials))

@@ -1,0 +1,159 @@
+"""A one-state continuous bandit in ``d`` action dimensions with a narrow optimum (one step per episode).
+
+The reward of an action ``a`` in the box ``[low, high]^d`` is
+
+    ``r(a) = height * exp(-||a - a*||^2 / (2 w^2)) + noise * height * z``,
+
+``z`` a standard normal drawn from the env's generator at each step, ``w = width (high - low)``.
+By default ``a*`` has the coordinates ``low + p_j (high - low)`` with ``p_j = 0.60385`` in the even
+dimensions and ``0.39615 = 1 - 0.60385`` in the odd ones: :data:`envs.bandit_v0.A_STAR_POSITION`,
+between the points of the 5, 10, 20 and 40 evenly spaced actions per dimension (at least 0.3 grid
+steps from each), so that a learner on a product grid of those actions cannot reach the peak.
+:func:`grid_optimum` gives the best a grid can do.
+
+The observation is the constant ``[0.0]`` (one state); each episode is one step, ``terminated``
+after it. This module imports nothing of :mod:`smc_marl`; it has no engine kernels (the compiled
+engine takes 1-D actions only). Front end: the Gymnasium :class:`MultiDimBanditEnv`
+(``"smc_marl/MultiDimBandit-v0"``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import gymnasium
+import numpy as np
+from gymnasium import spaces
+
+from envs._checks import check_int, check_real
+from envs.bandit_v0 import A_STAR_POSITION
+
+__all__ = [
+    "MULTIDIM_BANDIT_ENV_ID",
+    "default_a_star",
+    "peak_reward",
+    "grid_optimum",
+    "MultiDimBanditEnv",
+    "register",
+]
+
+MULTIDIM_BANDIT_ENV_ID = "smc_marl/MultiDimBandit-v0"
+
+
+def default_a_star(dims, low=-1.0, high=1.0):
+    """The default optimum: ``low + p_j (high - low)``, ``p_j`` 0.60385 (even ``j``) or 0.39615 (odd ``j``)."""
+    p = np.where(np.arange(dims) % 2 == 0, A_STAR_POSITION, 1.0 - A_STAR_POSITION)
+    return low + p * (high - low)
+
+
+def peak_reward(a, a_star, w, height=1.0):
+    """``height * exp(-||a - a*||^2 / (2 w^2))`` for actions ``a`` of shape ``(..., d)`` (noise-free)."""
+    a = np.asarray(a, dtype=np.float64)
+    d2 = np.sum((a - a_star) ** 2, axis=-1)
+    return height * np.exp(-d2 / (2.0 * w * w))
+
+
+def grid_optimum(k, dims, low=-1.0, high=1.0, a_star=None):
+    """The point of the product grid of ``k`` evenly spaced actions per dimension nearest to ``a*``, and its distance.
+
+    Each coordinate of the grid is ``low + (high - low) / k (i + 0.5)``; the nearest grid point is
+    the nearest grid value per coordinate.
+    """
+    k = check_int("k", k, 1, 10**6)
+    dims = check_int("dims", dims, 1, 64)
+    a_star = default_a_star(dims, low, high) if a_star is None else np.asarray(a_star, dtype=np.float64)
+    grid = low + (high - low) / k * (np.arange(k) + 0.5)
+    best = grid[np.argmin(np.abs(grid[None, :] - a_star[:, None]), axis=1)]
+    return best, float(np.linalg.norm(best - a_star))
+
+
+class MultiDimBanditEnv(gymnasium.Env):
+    """One state, one step, an action of shape ``(dims,)``, a Gaussian peak of width ``width (high - low)``.
+
+    Parameters
+    ----------
+    dims : int, default 2
+        Action dimensions, in [1, 64].
+    low, high : float, default -1, 1
+        The action box ``[low, high]^dims``.
+    width : float, default 0.05
+        Standard deviation of the peak as a fraction of ``high - low``, in (0, 10].
+    height : float, default 1
+        The peak's reward, in (0, 1e6].
+    noise : float, default 0
+        Standard deviation of the reward noise relative to ``height``, in [0, 100].
+    a_star : array_like of shape (dims,), optional
+        The optimum, inside the box (default :func:`default_a_star`).
+
+    Notes
+    -----
+    The action must be a finite array of shape ``(dims,)`` (a scalar is taken for ``dims = 1``);
+    it is clipped to the box. ``info`` holds ``"distance"``, ``||a - a*||`` of the clipped action,
+    and ``"f"``, its noise-free reward.
+    """
+
+    metadata = {"render_modes": [], "name": "multidim_bandit_v0"}
+
+    def __init__(self, dims=2, low=-1.0, high=1.0, width=0.05, height=1.0, noise=0.0, a_star=None):
+        self.dims = check_int("dims", dims, 1, 64)
+        self.low = check_real("low", low, -1e6, 1e6)
+        self.high = check_real("high", high, -1e6, 1e6)
+        if not self.high > self.low:
+            raise ValueError(f"high must be > low, got low={low!r}, high={high!r}")
+        self.width = check_real("width", width, 0.0, 10.0, low_open=True)
+        self.height = check_real("height", height, 0.0, 1e6, low_open=True)
+        self.noise = check_real("noise", noise, 0.0, 100.0)
+        if a_star is None:
+            self.a_star = default_a_star(self.dims, self.low, self.high)
+        else:
+            a = np.asarray(a_star, dtype=np.float64)
+            if a.shape != (self.dims,) or not np.all(np.isfinite(a)) or np.any(a < self.low) or np.any(a > self.high):
+                raise ValueError(
+                    f"a_star must be a finite array of shape ({self.dims},) in [{self.low:g}, {self.high:g}], got {a_star!r}"
+                )
+            self.a_star = a.copy()
+        self.w = self.width * (self.high - self.low)
+        self.observation_space = spaces.Box(0.0, 1.0, shape=(1,), dtype=np.float64)
+        self.action_space = spaces.Box(self.low, self.high, shape=(self.dims,), dtype=np.float64)
+        self._done = True
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        if options is not None and not isinstance(options, dict):
+            raise ValueError(f"options must be a dict or None, got {options!r}")
+        self._done = False
+        return np.zeros(1), {}
+
+    def _check_action(self, action):
+        allowed = f"a finite array of shape ({self.dims},) in [{self.low:g}, {self.high:g}]"
+        try:
+            a = np.asarray(action)
+        except (TypeError, ValueError):
+            raise ValueError(f"action must be {allowed}, got {action!r}") from None
+        if a.dtype.kind not in "fiu":
+            raise ValueError(f"action must be {allowed}, got {action!r}")
+        if self.dims == 1 and a.shape == ():
+            a = a.reshape(1)
+        if a.shape != (self.dims,):
+            raise ValueError(f"action must be {allowed}, got shape {a.shape}")
+        a = a.astype(np.float64)
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"action must be {allowed}, got {a}")
+        return np.clip(a, self.low, self.high)
+
+    def step(self, action):
+        if self._done:
+            raise RuntimeError("multidim_bandit_v0: the episode is over (or not started): call reset() first")
+        a = self._check_action(action)
+        f = float(peak_reward(a, self.a_star, self.w, 1.0))
+        z = float(self.np_random.standard_normal()) if self.noise > 0.0 else 0.0
+        reward = self.height * (f + self.noise * z)
+        self._done = True
+        info = {"distance": float(math.sqrt(float(np.sum((a - self.a_star) ** 2)))), "f": f}
+        return np.zeros(1), reward, True, False, info
+
+
+def register():
+    """Register ``"smc_marl/MultiDimBandit-v0"`` with Gymnasium (idempotent)."""
+    if MULTIDIM_BANDIT_ENV_ID not in gymnasium.registry:
+        gymnasium.register(id=MULTIDIM_BANDIT_ENV_ID, entry_point="envs.multidim_bandit_v0:MultiDimBanditEnv")
