@@ -171,10 +171,10 @@ class TabularAgent:
         return self._action_array(f.action_of(tables, hp, s, i))
 
     def _action_array(self, a):
-        """``action_of``'s result as a new array of shape ``(d,)``: a float for d = 1, a row of the tables otherwise."""
-        if self.action_dims == 1:
-            return np.array([a])
-        return np.array(a, dtype=np.float64)
+        """``action_of``'s result as a new array of shape ``(d,)``: from a float (1-D tables) or a row of the tables."""
+        if isinstance(a, np.ndarray):
+            return np.array(a, dtype=np.float64)
+        return np.array([a])
 
     def learn(self, reward, next_obs, terminated, truncated=False):
         """Learn from the transition that followed the last :meth:`act`.

@@ -1,0 +1,56 @@
+"""Write ``d1_reference_6e93bdc.npz``: runs of every agent with 1-D actions, made by the code of commit 6e93bdc.
+
+The reference of ``tests/test_multidim.py::test_d1_bit_identical_to_6e93bdc``: the library before
+d-dimensional actions existed. Made with
+
+    cd /work/wt_A && rm -rf /tmp/ref6e && mkdir /tmp/ref6e && git archive 6e93bdc smc_marl envs | tar -x -C /tmp/ref6e
+    PYTHONPATH=/tmp/ref6e .venv/bin/python tests/data/make_d1_reference.py tests/data/d1_reference_6e93bdc.npz
+
+(the script imports ``smc_marl`` and ``envs`` from ``PYTHONPATH``; it prints the path it imported
+from). The test runs the same :func:`runs` with the current code and compares every array bit for
+bit. Run with the current code instead, it writes what the current code gives.
+"""
+
+import sys
+
+import numpy as np
+
+
+def runs():
+    """``{name: array}``: returns, final tables and generator state of each agent after short runs."""
+    import smc_marl
+    from envs.bandit_v0 import BanditEnv
+    from envs.boat_v0 import BoatEnv
+    from smc_marl import ContinuousQLearning, DiscreteSarsa, SMCLearner, TileCodingSarsa
+    from smc_marl.training import train_gym
+
+    print("smc_marl from", smc_marl.__file__, file=sys.stderr)
+    configs = {
+        "smc_default": (SMCLearner, {}),
+        "smc_paper": (SMCLearner.paper, {}),
+        "smc_resampled_literal": (SMCLearner, dict(move_kernel="resampled", weight_update="literal",
+                                                   temperature="schedule", keep_best=True, min_width=0.0)),
+        "smc_games": (SMCLearner.for_games, {}),
+        "sarsa": (DiscreteSarsa, dict(n_actions=7)),
+        "cq": (ContinuousQLearning, dict(n_actions=9)),
+        "tile": (TileCodingSarsa, dict(resolution=0.1)),
+    }
+    out = {}
+    for env_name, make_env, episodes, n_int in (
+        ("bandit", lambda: BanditEnv(noise=0.3), 400, 1),
+        ("boat", lambda: BoatEnv(), 3, 10),
+    ):
+        for name, (cls, kw) in configs.items():
+            env = make_env()
+            agent = cls(env.observation_space, env.action_space, seed=11, n_intervals=n_int, **kw)
+            h = train_gym(env, agent, episodes, seed=5)
+            key = f"{env_name}/{name}"
+            out[f"{key}/returns"] = h.returns["agent"]
+            for field, table in zip(agent.tables._fields, agent.tables):
+                out[f"{key}/table_{field}"] = np.asarray(table)
+            out[f"{key}/rng"] = np.array([agent.rng.random()])
+    return out
+
+
+if __name__ == "__main__":
+    np.savez_compressed(sys.argv[1], **runs())
