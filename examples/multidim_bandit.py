@@ -5,8 +5,8 @@ low)`` and ``a*`` between the grid points. Per seed and per dimension ``d`` in `
 
 - ``SARSA k^d``: :class:`~smc_marl.agents.DiscreteSarsa` over ``k`` evenly spaced actions per
   dimension (``k^d`` actions);
-- ``SMC box`` and ``SMC gaussian``: :class:`~smc_marl.agents.SMCLearner` (library defaults) with
-  ``N = k^d`` samples and ``action_kernel="box"`` or ``"gaussian"``.
+- ``SMC box``, ``SMC cube`` and ``SMC gaussian``: :class:`~smc_marl.agents.SMCLearner` (library defaults) with
+  ``N = k^d`` samples and ``action_kernel="box"``, ``"cube"`` or ``"gaussian"``.
 
 After ``--episodes`` learning episodes (Python path, :func:`smc_marl.train_gym`), it measures the
 distance ``||a - a*||`` of the greedy action and the weighted mean distance of the particles, and
@@ -35,7 +35,7 @@ from smc_marl import DiscreteSarsa, SMCLearner  # noqa: E402
 from smc_marl.analysis import bootstrap_ci  # noqa: E402
 from smc_marl.training import train_gym  # noqa: E402
 
-LEARNERS = ("SARSA", "SMC box", "SMC gaussian")
+LEARNERS = ("SARSA", "SMC box", "SMC cube", "SMC gaussian")
 
 
 @dataclass

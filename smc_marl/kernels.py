@@ -31,6 +31,7 @@ Samples in ``d`` action dimensions (arrays of shape ``(N, d)``, bounds ``(2, d)`
 
 =============================================  ==========================================
 Eq. 6 per dimension: a box kernel per sample   :func:`box_kernel_bounds`, :func:`kernel_move`
+nearest-neighbour cube kernel (switch)         :func:`cube_kernel_bounds`, :func:`kernel_move`
 Eq. 5 with a Gaussian kernel (switch)          :func:`rule_of_thumb_bandwidth`, :func:`gaussian_move`,
                                                :func:`standard_normal`, :func:`reflect_into`
 sorting by the first coordinate                :func:`sort_samples_by_first`
@@ -865,3 +866,69 @@ def sort_samples_by_first(actions, values, weights, counts):
         weights[j + 1] = w
         counts[j + 1] = c
     return actions
+
+
+@njit(cache=True)
+def cube_kernel_bounds(samples, bounds, width, column, col_left, col_right, left, right):
+    """A cube per sample, half as wide as the Chebyshev distance to its nearest neighbour (non-overlapping).
+
+    Parameters
+    ----------
+    samples : ndarray of float64, shape (N, d)
+        A state's samples, ``N >= 2``.
+    bounds : ndarray of float64, shape (2, d)
+        Action bounds.
+    width : float
+        Minimum kernel width as a fraction of each dimension's range, in ``[0, 1]``
+        (:func:`widen_kernels` per dimension).
+    column, col_left, col_right : ndarray of float64, shape (N,)
+        Work space.
+    left, right : ndarray of float64, shape (N, d)
+        Written with the cubes (absolute positions), truncated to the bounds.
+
+    Returns
+    -------
+    left, right
+
+    Notes
+    -----
+    ``r_i = min_{k != i} max_j |a_ij - a_kj| / 2`` and the kernel of sample ``i`` is the cube
+    ``a_i + [-r_i, r_i]^d``: two cubes never share an interior point (in the dimension where
+    ``|a_ij - a_kj|`` is the Chebyshev distance, ``r_i + r_k`` is at most that distance). For samples
+    spread evenly the cubes are about ``range / N^(1/d)`` wide, so that, unlike
+    :func:`box_kernel_bounds`, they come close to tiling the domain, as Eq. 6's intervals do in 1-D;
+    they are symmetric (Eq. 6's are not) and leave uncovered gaps at the bounds.
+    """
+    n, d = samples.shape
+    if bounds.shape[0] != 2 or bounds.shape[1] != d or left.shape != samples.shape or right.shape != samples.shape:
+        raise ValueError("cube_kernel_bounds: bounds must have shape (2, d), left and right the samples' (N, d)")
+    if column.shape[0] != n or col_left.shape[0] != n or col_right.shape[0] != n:
+        raise ValueError("cube_kernel_bounds: column, col_left and col_right must have shape (N,)")
+    for i in range(n):
+        r = np.inf
+        for k in range(n):
+            if k != i:
+                dist = 0.0
+                for j in range(d):
+                    dj = abs(samples[i, j] - samples[k, j])
+                    if dj > dist:
+                        dist = dj
+                if dist < r:
+                    r = dist
+        r *= 0.5
+        for j in range(d):
+            left[i, j] = min(max(samples[i, j] - r, bounds[0, j]), bounds[1, j])
+            right[i, j] = min(max(samples[i, j] + r, bounds[0, j]), bounds[1, j])
+    if width > 0.0:
+        for j in range(d):
+            for i in range(n):
+                column[i] = samples[i, j]
+                col_left[i] = left[i, j]
+                col_right[i] = right[i, j]
+            lo = bounds[0, j]
+            hi = bounds[1, j]
+            widen_kernels(column, lo, hi, width * (hi - lo), col_left, col_right)
+            for i in range(n):
+                left[i, j] = col_left[i]
+                right[i, j] = col_right[i]
+    return left, right

@@ -164,7 +164,7 @@ class SMCTables(NamedTuple):
 
 class SMCTablesND(NamedTuple):
     """:class:`~smc_marl.agents.smc.SMCLearner`'s tables for samples in ``d`` action dimensions
-    (an action space of shape ``(d,)``, ``d > 1``, or ``action_kernel="gaussian"``): the fields of
+    (an action space of shape ``(d,)``, ``d > 1``, or ``action_kernel`` other than ``"box"``): the fields of
     :class:`SMCTables`, with ``actions`` of shape (n_states, N, d), and the work space of the move."""
 
     #: ``A(s)``: the sampled actions of each state, sorted by their first coordinate, shape (n_states, N, d).
@@ -312,6 +312,8 @@ class SMCHyperparametersND(NamedTuple):
     gaussian_kernel: float
     #: ``bandwidth="silverman"`` (else Scott's rule)
     silverman: float
+    #: ``action_kernel="cube"``
+    cube_kernel: float
 
 
 class SarsaHyperparameters(NamedTuple):

@@ -17,6 +17,7 @@ from smc_marl._validation import action_box, check_action_vector
 from smc_marl.agents.discrete_sarsa import evenly_spaced_actions, product_grid
 from smc_marl.kernels import (
     box_kernel_bounds,
+    cube_kernel_bounds,
     gaussian_move,
     kernel_move,
     reflect_into,
@@ -131,6 +132,24 @@ def test_box_kernels_contain_their_sample_stay_in_bounds_and_moves_stay_inside(d
     assert np.all(left <= moved) and np.all(moved <= right)
 
 
+@settings(max_examples=80, deadline=None)
+@given(st.integers(1, 3), st.integers(2, 30), st.integers(0, 2**31), st.floats(0.0, 0.2))
+def test_cube_kernels_contain_their_sample_stay_in_bounds_and_do_not_overlap(d, n, seed, width):
+    rng = np.random.default_rng(seed)
+    lo, hi = np.array([-1.0, 0.0, 5.0][:d]), np.array([1.0, 0.5, 9.0][:d])
+    x = lo + (hi - lo) * rng.random((n, d))
+    left, right = np.zeros((n, d)), np.zeros((n, d))
+    cube_kernel_bounds(x, np.stack([lo, hi]), width, np.zeros(n), np.zeros(n), np.zeros(n), left, right)
+    assert np.all(left <= x) and np.all(x <= right) and np.all(lo <= left) and np.all(right <= hi)
+    if width == 0.0:
+        for i in range(n):
+            r = np.min([np.max(np.abs(x[i] - x[k])) for k in range(n) if k != i]) / 2
+            assert np.allclose(left[i], np.maximum(x[i] - r, lo)) and np.allclose(right[i], np.minimum(x[i] + r, hi))
+            for j in range(i + 1, n):
+                overlap = np.minimum(right[i], right[j]) - np.maximum(left[i], left[j])
+                assert np.any(overlap <= 1e-12), (i, j)
+
+
 def test_box_kernel_hand_computed_d2():
     x = np.array([[0.0, 0.5], [0.4, -0.5], [-0.2, 0.0]])
     left, right = np.zeros((3, 2)), np.zeros((3, 2))
@@ -199,7 +218,7 @@ def test_kernel_entry_shape_checks():
 
 
 @pytest.mark.parametrize("d", [2, 3])
-@pytest.mark.parametrize("kernel", ["box", "gaussian"])
+@pytest.mark.parametrize("kernel", ["box", "cube", "gaussian"])
 def test_smc_in_d_dims_keeps_its_invariants(d, kernel):
     a = SMCLearner(OBS, box(d, 0.0, 2.0), n_samples=6, n_intervals=1, seed=1, action_kernel=kernel, sigma=1.0,
                    resample_min_visits=0)  # fmt: skip
@@ -223,7 +242,7 @@ def test_smc_in_d_dims_keeps_its_invariants(d, kernel):
     assert acts.shape == (6, d) and w.shape == (6,)
 
 
-@pytest.mark.parametrize("kernel", ["box", "gaussian"])
+@pytest.mark.parametrize("kernel", ["box", "cube", "gaussian"])
 def test_coincident_samples_spread(kernel):
     d = 2
     a = SMCLearner(OBS, box(d), n_samples=5, n_intervals=1, seed=0, action_kernel=kernel, sigma=1.0,

@@ -27,6 +27,7 @@ from ..kernels import (
     uniform_kernel_bounds,
     cell_bounds,
     box_kernel_bounds,
+    cube_kernel_bounds,
     gaussian_move,
     rule_of_thumb_bandwidth,
     sort_samples_by_first,
@@ -46,7 +47,7 @@ TEMPERATURES = ("schedule", "ess")
 RESAMPLED_WEIGHTS = ("boltzmann", "uniform")
 CHILD_VALUES = ("parent", "interpolate")
 GREEDY = ("weight", "value")
-ACTION_KERNELS = ("box", "gaussian")
+ACTION_KERNELS = ("box", "cube", "gaussian")
 BANDWIDTHS = ("silverman", "scott")
 WEIGHT_MEASURES = ("samples", "cells")
 RESAMPLE_GATES = ("all", "weighted")
@@ -199,7 +200,7 @@ def smc_resample_state(
 def smc_resample_state_nd(
     actions, values, weights, visits, tau, u_comb, u_move, parent_kernel, bounds, scratch, parents,
     move_scratch, bandwidth, order, min_width=0.0, child_visits=0.0, uniform_weights=False, keep_best=False,
-    gaussian=False, silverman=True,
+    gaussian=False, silverman=True, cube=False,
 ):  # fmt: skip
     """:func:`smc_resample_state` for samples in ``d`` action dimensions, in place.
 
@@ -234,6 +235,9 @@ def smc_resample_state_nd(
         :func:`~smc_marl.kernels.box_kernel_bounds`.
     silverman : bool, default True
         Silverman's rule (else Scott's) for the Gaussian bandwidth.
+    cube : bool, default False
+        The box kernels are the nearest-neighbour cubes of :func:`~smc_marl.kernels.cube_kernel_bounds`
+        instead of :func:`~smc_marl.kernels.box_kernel_bounds`.
 
     Notes
     -----
@@ -257,7 +261,10 @@ def smc_resample_state_nd(
         for k in range(n):
             gaussian_move(actions[parents[k]], bandwidth, u_move[2 * k * d : 2 * (k + 1) * d], bounds, new_a[k])
     elif parent_kernel:
-        box_kernel_bounds(actions, bounds, min_width, order, scratch[1], scratch[2], scratch[3], left, right)
+        if cube:
+            cube_kernel_bounds(actions, bounds, min_width, scratch[1], scratch[2], scratch[3], left, right)
+        else:
+            box_kernel_bounds(actions, bounds, min_width, order, scratch[1], scratch[2], scratch[3], left, right)
         for k in range(n):
             p = parents[k]
             for j in range(d):
@@ -266,7 +273,10 @@ def smc_resample_state_nd(
         for k in range(n):
             for j in range(d):
                 new_a[k, j] = actions[parents[k], j]
-        box_kernel_bounds(new_a, bounds, min_width, order, scratch[1], scratch[2], scratch[3], left, right)
+        if cube:
+            cube_kernel_bounds(new_a, bounds, min_width, scratch[1], scratch[2], scratch[3], left, right)
+        else:
+            box_kernel_bounds(new_a, bounds, min_width, order, scratch[1], scratch[2], scratch[3], left, right)
         for k in range(n):
             for j in range(d):
                 new_a[k, j] = kernel_move(left[k, j], right[k, j], u_move[k * d + j])
@@ -440,6 +450,7 @@ def _smc_update_nd(tables, hp, n_trials, s, i, reward, s2, i2, terminal, u):
             actions[s], q[s], w, visits[s], tau, u[0], u[2:], hp.parent_kernel != 0.0, tables.bounds, scratch,
             tables.parents, tables.move_scratch, tables.bandwidth, tables.order, hp.min_width, hp.child_visits,
             hp.uniform_resampled_weights != 0.0, hp.keep_best != 0.0, hp.gaussian_kernel != 0.0, hp.silverman != 0.0,
+            hp.cube_kernel != 0.0,
         )  # fmt: skip
         for j in range(n):
             fresh[s, j] = 0.0
@@ -538,9 +549,12 @@ class SMCLearner(TabularAgent):
         ``[low, high]``, however the samples are placed); a resampling's children then move
         inside their parent's cell (``cell_kernels`` of :func:`smc_resample_state`), i.e. they
         are drawn from that piecewise uniform density. Needs ``temperature="schedule"``; 1-D only.
-    action_kernel : {"box", "gaussian"}, default "box"
+    action_kernel : {"box", "cube", "gaussian"}, default "box"
         The kernel of the move (Eq. 5). ``"box"``: Eq. 6 in each dimension
         (:func:`~smc_marl.kernels.box_kernel_bounds`), which is Eq. 6 itself for ``d = 1``.
+        ``"cube"``: a cube half as wide as the Chebyshev distance to the nearest other sample
+        (:func:`~smc_marl.kernels.cube_kernel_bounds`; non-overlapping, about ``range / N^(1/d)``
+        wide); runs on the d-dimensional path even for ``d = 1``.
         ``"gaussian"``: a normal kernel around the parent with a rule-of-thumb bandwidth per
         dimension (:func:`~smc_marl.kernels.rule_of_thumb_bandwidth`, floored by ``min_width``),
         reflected into the bounds; needs ``move_kernel="parent"`` and runs on the d-dimensional
@@ -607,8 +621,8 @@ class SMCLearner(TabularAgent):
     samples of a state an array of shape ``(N, d)`` sorted by their first coordinate. Weights,
     ``N_eff``, the systematic resampling and the critic are the 1-D agent's; the move draws each
     child in a box, the product of Eq. 6's intervals of its parent's coordinates (each dimension
-    sorted on its own), or from the Gaussian kernel. Each :meth:`learn` draws ``N d + 2`` uniforms
-    (box) or ``2 N d + 2`` (Gaussian: Box-Muller). ``weight_measure="cells"`` and
+    sorted on its own), in its parent's nearest-neighbour cube, or from the Gaussian kernel. Each :meth:`learn` draws ``N d + 2`` uniforms
+    (box, cube) or ``2 N d + 2`` (Gaussian: Box-Muller). ``weight_measure="cells"`` and
     ``child_value="interpolate"`` read neighbours on a line and are refused. With ``d = 1`` and
     the box kernel the d-dimensional path gives the 1-D agent's numbers bit for bit
     (``tests/test_multidim.py``).
@@ -744,7 +758,7 @@ class SMCLearner(TabularAgent):
         self.action_kernel = check_choice("action_kernel", action_kernel, ACTION_KERNELS)
         self.bandwidth = check_choice("bandwidth", bandwidth, BANDWIDTHS)
         #: the samples are arrays of shape (N, d) (:class:`~smc_marl.protocols.SMCTablesND`): d > 1, or the Gaussian kernel
-        self.vector_path = self.action_dims > 1 or self.action_kernel == "gaussian" or bool(_vector_path)
+        self.vector_path = self.action_dims > 1 or self.action_kernel != "box" or bool(_vector_path)
         if self.vector_path:
             self._init_vector_path()
             return
@@ -797,7 +811,7 @@ class SMCLearner(TabularAgent):
             if value != allowed:
                 raise ValueError(
                     f"{name}={value!r} is defined for 1-D actions only (it reads the samples' neighbours on a "
-                    f"line); with an action space of shape ({self.action_dims},) or action_kernel='gaussian' use "
+                    f"line); with an action space of shape ({self.action_dims},) or action_kernel={self.action_kernel!r} use "
                     f"{name}={allowed!r}"
                 )
         if self.action_kernel == "gaussian" and self.move_kernel != "parent":
@@ -836,6 +850,7 @@ class SMCLearner(TabularAgent):
             interpolate_children=False, weighted_gate=self.resample_gate == "weighted", keep_best=self.keep_best,
             ess_per_visit=self.ess_schedule == "visit", cell_weights=False,
             gaussian_kernel=self.action_kernel == "gaussian", silverman=self.bandwidth == "silverman",
+            cube_kernel=self.action_kernel == "cube",
         )  # fmt: skip
         self.functions = AgentFunctions(
             select=_smc_select, update=_smc_update_nd, greedy=self.functions.greedy, action_of=_smc_action_nd
