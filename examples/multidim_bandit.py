@@ -16,6 +16,7 @@ possible distance.
 
     python examples/multidim_bandit.py                                  # d = 2, 3; 10 seeds
     python examples/multidim_bandit.py --dims 2 --seeds 3 --episodes 3000
+    python examples/multidim_bandit.py --learners "SMC cube" "SMC gaussian"
 """
 
 from __future__ import annotations
@@ -56,6 +57,8 @@ class Args:
     """reward noise (standard deviation relative to the peak)"""
     radius: float = 0.1
     """the distance counted as 'near a*' (action units; the range is [-1, 1])"""
+    learners: tuple[str, ...] = LEARNERS
+    """which of SARSA, 'SMC box', 'SMC cube', 'SMC gaussian' to run"""
 
 
 def make_agent(learner, env, k, seed):
@@ -91,7 +94,9 @@ def main(args: Args):
     print("|---|---|---|---|---|---|---|---|")
     for d, n_ep in zip(args.dims, episodes):
         _, grid_best = grid_optimum(args.k, d)
-        for learner in LEARNERS:
+        for learner in args.learners:
+            if learner not in LEARNERS:
+                raise ValueError(f"learners must be among {LEARNERS}, got {learner!r}")
             t = time.time()
             res = np.array([run_one(learner, d, args.k, n_ep, args.seed + s, args.width, args.noise)
                             for s in range(args.seeds)])  # fmt: skip

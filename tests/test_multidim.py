@@ -269,7 +269,7 @@ def test_product_grid_and_sarsa_in_d_dims():
     g = product_grid([0.0, -1.0], [1.0, 1.0], 3)
     assert g.shape == (9, 2) and np.allclose(g[1], [1 / 6, 0.0]) and np.allclose(g[3], [0.5, -2 / 3])
     s = DiscreteSarsa(OBS, box(3), n_actions=4, n_intervals=1, seed=0)
-    assert s.n_actions == 64 and s.actions_per_dimension == 4 and s.values.shape == (1, 64)
+    assert s.n_actions == 4 and s.n_grid_actions == s.n_choices == 64 and s.values.shape == (1, 64)
     env = MultiDimBanditEnv(dims=3)
     h = train_gym(env, s, 200, seed=0)
     assert h.returns["agent"].shape == (200,)
@@ -372,3 +372,21 @@ def test_smc_ends_nearer_the_narrow_optimum_than_the_grid_d2():
         assert dist.mean() < grid_best, (learner, dist)
         if learner == "SMC gaussian":
             assert np.sum(dist < 0.15) >= 3, (learner, dist)
+
+
+@pytest.mark.parametrize("make", [
+    lambda e: SMCLearner(e.observation_space, e.action_space, n_samples=6, n_intervals=1, seed=1, action_kernel="gaussian"),
+    lambda e: SMCLearner(e.observation_space, e.action_space, n_samples=6, n_intervals=1, seed=1, action_kernel="cube"),
+    lambda e: DiscreteSarsa(e.observation_space, e.action_space, n_actions=3, n_intervals=1, seed=1),
+], ids=["smc-gaussian", "smc-cube", "sarsa"])
+def test_checkpoint_round_trip_in_d_dims(make, tmp_path):
+    env = MultiDimBanditEnv(dims=2)
+    a = make(env)
+    train_gym(env, a, 300, seed=0)
+    a.save(tmp_path / "ck")
+    b = type(a).load(tmp_path / "ck")
+    for x, y in zip(a.tables, b.tables):
+        assert np.array_equal(x, y)
+    h1 = train_gym(MultiDimBanditEnv(dims=2), a, 200, seed=3)
+    h2 = train_gym(MultiDimBanditEnv(dims=2), b, 200, seed=3)
+    assert np.array_equal(h1.returns["agent"], h2.returns["agent"])

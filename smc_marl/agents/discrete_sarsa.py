@@ -101,8 +101,8 @@ class DiscreteSarsa(TabularAgent):
     n_actions : int, default 40
         Number of actions ``>= 2`` per dimension, at the centres of equal cells
         (:func:`evenly_spaced_actions`); the paper uses 5, 10, 20 and 40. With ``d > 1`` the
-        actions are the ``n_actions^d`` points of the product grid (:func:`product_grid`), and
-        :attr:`n_actions` is that total (``actions_per_dimension`` the ``n_actions`` given).
+        actions are the ``n_actions^d`` points of the product grid (:func:`product_grid`);
+        :attr:`n_actions` stays the number given, :attr:`n_grid_actions` (= ``n_choices``) is the total.
     alpha0, alpha_decay : float, default 0.5, 0.01
         Learning rate schedule ``alpha(N) = alpha0 / (1 + alpha_decay N)`` (Table 2).
     step_size : {"trial", "visit"}, default "trial"
@@ -163,20 +163,20 @@ class DiscreteSarsa(TabularAgent):
             raise ValueError(
                 f"n_actions={k} per dimension in {d} dimensions makes {k**d:.3g} actions, more than {MAX_CHOICES:g}"
             )
-        #: the actions per dimension (the ``n_actions`` given)
-        self.actions_per_dimension = k
-        #: the actions in all, ``actions_per_dimension ** d``
-        self.n_actions = check_table_size(self, "n_actions", k**d)
+        #: the actions per dimension (the keyword)
+        self.n_actions = k
+        #: the actions in all, ``n_actions ** d``
+        self.n_grid_actions = n = check_table_size(self, "n_actions", k**d)
         self.step_size = check_choice("step_size", step_size, STEP_SIZES)
         self.tau0, self.tau_decay = schedule_checks(tau0, tau_decay)
         if d == 1:
             self.action_values = evenly_spaced_actions(self.low, self.high, self.n_actions)
         else:
             self.action_values = product_grid(self.action_low, self.action_high, k)
-        q = np.zeros((self.n_states, self.n_actions))
-        visits = np.zeros((self.n_states, self.n_actions))
+        q = np.zeros((self.n_states, n))
+        visits = np.zeros((self.n_states, n))
         #: the tables record (:class:`~smc_marl.protocols.SarsaTables`)
-        self.tables = SarsaTables(values=q, actions=self.action_values, scratch=np.zeros(self.n_actions), visits=visits)
+        self.tables = SarsaTables(values=q, actions=self.action_values, scratch=np.zeros(n), visits=visits)
         #: the hyperparameters record (:class:`~smc_marl.protocols.SarsaHyperparameters`)
         self.hyperparameters = record(
             SarsaHyperparameters, alpha0=self.alpha0, alpha_decay=self.alpha_decay, gamma=self.gamma,
@@ -196,7 +196,7 @@ class DiscreteSarsa(TabularAgent):
         """
         s = self.discretizer(obs)
         tau = float(decayed(self.tau0, self.tau_decay, self.n_trials))
-        p = boltzmann_exponentials(self.values[s].copy(), tau, np.empty(self.n_actions))
+        p = boltzmann_exponentials(self.values[s].copy(), tau, np.empty(self.n_grid_actions))
         return self.action_values.copy(), p / p.sum()
 
     @property

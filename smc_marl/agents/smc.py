@@ -758,7 +758,8 @@ class SMCLearner(TabularAgent):
         self.action_kernel = check_choice("action_kernel", action_kernel, ACTION_KERNELS)
         self.bandwidth = check_choice("bandwidth", bandwidth, BANDWIDTHS)
         #: the samples are arrays of shape (N, d) (:class:`~smc_marl.protocols.SMCTablesND`): d > 1, or the Gaussian kernel
-        self.vector_path = self.action_dims > 1 or self.action_kernel != "box" or bool(_vector_path)
+        self._vector_path = bool(_vector_path)
+        self.vector_path = self.action_dims > 1 or self.action_kernel != "box" or self._vector_path
         if self.vector_path:
             self._init_vector_path()
             return
