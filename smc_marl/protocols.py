@@ -96,7 +96,9 @@ class AgentFunctions(NamedTuple):
     update: typing.Callable
     #: ``greedy(tables, s) -> i``: the evaluation choice (no draw, no learning).
     greedy: typing.Callable
-    #: ``action_of(tables, hp, s, i) -> float``: the action executed for choice ``i`` in ``s``.
+    #: ``action_of(tables, hp, s, i) -> float``: the action executed for choice ``i`` in ``s``
+    #: (for actions of shape ``(d,)``, ``d > 1``, a float64 array of shape ``(d,)``, a view of the
+    #: tables: the Python path copies it; the compiled engine takes floats only).
     action_of: typing.Callable
 
 
@@ -194,7 +196,9 @@ class SarsaTables(NamedTuple):
 
     #: ``Q(s, a_i)``, shape (n_states, n_actions).
     values: np.ndarray
-    #: The discrete actions ``a_1 .. a_n`` (fixed by the hyperparameters), shape (n_actions,).
+    #: The discrete actions ``a_1 .. a_n`` (fixed by the hyperparameters), shape (n_actions,); for
+    #: actions of shape ``(d,)``, ``d > 1``, the product grid, shape (n_actions**d, d) (``action_of``
+    #: then returns a row, which the compiled engine does not take).
     actions: np.ndarray
     #: Work space of the Boltzmann draw, shape (n_actions,).
     scratch: np.ndarray

@@ -157,7 +157,9 @@ class ContinuousQLearning(TabularAgent):
     observation_space : gymnasium.spaces.Box or gymnasium.spaces.Discrete
         Discretized by :class:`smc_marl.discretization.StateDiscretizer`.
     action_space : gymnasium.spaces.Box
-        Bounded, shape ``(1,)``.
+        Bounded, shape ``(1,)`` (``ValueError`` for another shape: the neighbourhood ``j-1, j, j+1``
+        of the interpolation is a line; a ``d``-dimensional version, the grid neighbours of a
+        product grid, would be our own design, not Millan et al.'s, and is not built).
     n_actions : int, default 40
         Number of discrete actions ``>= 2``, at the centres of equal cells
         (:func:`~smc_marl.agents.discrete_sarsa.evenly_spaced_actions`).

@@ -130,7 +130,8 @@ class TileCodingSarsa(TabularAgent):
     observation_space : gymnasium.spaces.Box or gymnasium.spaces.Discrete
         Discretized by :class:`smc_marl.discretization.StateDiscretizer`.
     action_space : gymnasium.spaces.Box
-        Bounded, shape ``(1,)``.
+        Bounded, shape ``(1,)`` (``ValueError`` for another shape: the tilings are of one action
+        dimension).
     resolution : float, default 2.25
         Cell width ``r > 0`` in action units; ``(high - low) / r`` must be an integer ``>= 2``
         (up to a relative rounding error of ``1e-9``), the number of candidate actions.
