@@ -87,7 +87,13 @@ def run_one(learner, dims, k, episodes, seed, width=0.05, noise=0.0):
     return d_greedy, d_mean, float(last.mean())
 
 
-def main(args: Args):
+def parse_args(argv=None) -> Args:
+    """The ``Args`` of a command line (``argv``: a list of strings; None: ``sys.argv[1:]``)."""
+    return tyro.cli(Args, args=argv, description=__doc__)
+
+
+def main(argv=None):
+    args = parse_args(argv)
     episodes = args.episodes if len(args.episodes) == len(args.dims) else args.episodes[:1] * len(args.dims)
     print("| d | learner | episodes | greedy distance (95% CI) | particle distance (95% CI) | "
           f"seeds within {args.radius:g} | last-10% reward (95% CI) | grid's best distance |")
@@ -111,4 +117,4 @@ def main(args: Args):
 
 
 if __name__ == "__main__":
-    main(tyro.cli(Args))
+    main()

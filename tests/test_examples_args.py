@@ -50,6 +50,10 @@ DOCUMENTED = {
         dict(jobs=2, hold_steps=1, trials=5000, random_start=True, configs="0,1,2,3", cache="/tmp/pend",
              prefix="pendulum_hold1", eval_episodes=None),
     ),
+    "multidim_bandit": (
+        "--dims 2 --episodes 20000 --noise 0.1",
+        dict(dims=(2,), episodes=(20000,), noise=0.1),
+    ),
     "plot_gallery": ("--out docs/gallery", dict(out="docs/gallery")),
     "reproduce_boat": (
         "--seeds 20 --trials 200000 --out docs/boat --quiet",
