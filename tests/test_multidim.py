@@ -320,8 +320,13 @@ def test_engine_refuses_d_dims_naming_the_shape():
     a = SMCLearner(OBS, box(2), n_intervals=1)
     with pytest.raises(ValueError, match=r"actions of shape \(2,\).*engine.*shape \(1,\) only"):
         engine.run(a, engine_env(), 3, seed=0)
+    s = DiscreteSarsa(OBS, box(3), n_actions=3, n_intervals=1)
     with pytest.raises(ValueError, match=r"actions of shape \(3,\)"):
-        DiscreteSarsa(OBS, box(3), n_actions=3, n_intervals=1).low
+        s.low
+    assert not hasattr(s, "high")  # an AttributeError too: no EngineAgent
+    from smc_marl.protocols import EngineAgent
+
+    assert not isinstance(s, EngineAgent) and isinstance(DiscreteSarsa(OBS, box(1), n_intervals=1), EngineAgent)
 
 
 def test_env_checks_actions():

@@ -32,6 +32,16 @@ from ..protocols import AgentFunctions, EpisodeState
 from ..schedules import decayed
 
 
+class NoScalarBoundsError(AttributeError, ValueError):
+    """``agent.low`` or ``agent.high`` of an agent with actions of shape ``(d,)``, ``d > 1``.
+
+    An ``AttributeError`` (so ``hasattr(agent, "low")`` is False and such an agent is no
+    :class:`~smc_marl.protocols.EngineAgent`) and a ``ValueError`` (the library's error for an
+    argument it cannot take: the compiled engine reads ``agent.low`` first and refuses the agent
+    with this message, which names the shape).
+    """
+
+
 class TabularAgent:
     """Shared machinery of the tabular agents (not used directly).
 
@@ -87,14 +97,14 @@ class TabularAgent:
     def low(self) -> float:
         """The lower action bound, a float (actions of shape ``(1,)``; ``ValueError`` for ``d > 1``, see :attr:`action_low`)."""
         if self._low is None:
-            raise ValueError(self._scalar_bounds_error())
+            raise NoScalarBoundsError(self._scalar_bounds_error())
         return self._low
 
     @property
     def high(self) -> float:
         """The upper action bound, a float (actions of shape ``(1,)``; ``ValueError`` for ``d > 1``, see :attr:`action_high`)."""
         if self._high is None:
-            raise ValueError(self._scalar_bounds_error())
+            raise NoScalarBoundsError(self._scalar_bounds_error())
         return self._high
 
     def _scalar_bounds_error(self):
