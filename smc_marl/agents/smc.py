@@ -617,15 +617,16 @@ class SMCLearner(TabularAgent):
     (:meth:`paper`).
 
     **Samples in d dimensions** (:attr:`vector_path`: an action space of shape ``(d,)``, ``d > 1``,
-    or ``action_kernel="gaussian"``): the tables are :class:`~smc_marl.protocols.SMCTablesND`, the
-    samples of a state an array of shape ``(N, d)`` sorted by their first coordinate. Weights,
-    ``N_eff``, the systematic resampling and the critic are the 1-D agent's; the move draws each
-    child in a box, the product of Eq. 6's intervals of its parent's coordinates (each dimension
-    sorted on its own), in its parent's nearest-neighbour cube, or from the Gaussian kernel. Each :meth:`learn` draws ``N d + 2`` uniforms
-    (box, cube) or ``2 N d + 2`` (Gaussian: Box-Muller). ``weight_measure="cells"`` and
+    or ``action_kernel`` other than ``"box"``): the tables are
+    :class:`~smc_marl.protocols.SMCTablesND`, the samples of a state an array of shape ``(N, d)``
+    sorted by their first coordinate. Weights, ``N_eff``, the systematic resampling and the critic
+    are the 1-D agent's; the move draws each child in a box, the product of Eq. 6's intervals of
+    its parent's coordinates (each dimension sorted on its own), in its parent's nearest-neighbour
+    cube, or from the Gaussian kernel. Each :meth:`learn` draws ``N d + 2`` uniforms (box, cube)
+    or ``2 N d + 2`` (Gaussian: Box-Muller). ``weight_measure="cells"`` and
     ``child_value="interpolate"`` read neighbours on a line and are refused. With ``d = 1`` and
     the box kernel the d-dimensional path gives the 1-D agent's numbers bit for bit
-    (``tests/test_multidim.py``).
+    (``tests/test_multidim.py``); ``docs/multidim.md`` has the measurements.
 
     **Beyond the paper.** Each switch below is off in :data:`PAPER`; the defaults turn on the ones
     that the ablation (``examples/ablation.py``, README) supported:
