@@ -57,11 +57,13 @@ class Args:
     """reward noise (standard deviation relative to the peak)"""
     radius: float = 0.1
     """the distance counted as 'near a*' (action units; the range is [-1, 1])"""
+    resample_gate: str = "all"
+    """SMCLearner's resample_gate ("all", the default, or "weighted")"""
     learners: tuple[str, ...] = LEARNERS
     """which of SARSA, 'SMC box', 'SMC cube', 'SMC gaussian' to run"""
 
 
-def make_agent(learner, env, k, seed):
+def make_agent(learner, env, k, seed, resample_gate="all"):
     """One learner of :data:`LEARNERS` for ``env`` with ``k^d`` actions or samples."""
     n = k**env.dims
     if learner == "SARSA":
@@ -69,13 +71,13 @@ def make_agent(learner, env, k, seed):
                              n_intervals=1, seed=seed)  # fmt: skip
     kernel = learner.split()[1]
     return SMCLearner(env.observation_space, env.action_space, n_samples=n, action_kernel=kernel, n_intervals=1,
-                      seed=seed)  # fmt: skip
+                      resample_gate=resample_gate, seed=seed)  # fmt: skip
 
 
-def run_one(learner, dims, k, episodes, seed, width=0.05, noise=0.0):
+def run_one(learner, dims, k, episodes, seed, width=0.05, noise=0.0, resample_gate="all"):
     """Train one learner; ``(greedy distance, weighted mean particle distance, mean reward of the last 10%)``."""
     env = MultiDimBanditEnv(dims=dims, width=width, noise=noise)
-    agent = make_agent(learner, env, k, seed)
+    agent = make_agent(learner, env, k, seed, resample_gate)
     h = train_gym(env, agent, episodes, seed=seed)
     greedy = agent.act(np.zeros(1), greedy=True)
     d_greedy = float(np.linalg.norm(greedy - env.a_star))
@@ -104,7 +106,7 @@ def main(argv=None):
             if learner not in LEARNERS:
                 raise ValueError(f"learners must be among {LEARNERS}, got {learner!r}")
             t = time.time()
-            res = np.array([run_one(learner, d, args.k, n_ep, args.seed + s, args.width, args.noise)
+            res = np.array([run_one(learner, d, args.k, n_ep, args.seed + s, args.width, args.noise, args.resample_gate)
                             for s in range(args.seeds)])  # fmt: skip
             cells = []
             for col in range(3):
