@@ -65,6 +65,8 @@ __all__ = [
     "EngineAgent",
     "SMCTables",
     "SMCHyperparameters",
+    "SMCTablesND",
+    "SMCHyperparametersND",
     "SarsaTables",
     "SarsaHyperparameters",
     "TileCodingTables",
@@ -94,7 +96,9 @@ class AgentFunctions(NamedTuple):
     update: typing.Callable
     #: ``greedy(tables, s) -> i``: the evaluation choice (no draw, no learning).
     greedy: typing.Callable
-    #: ``action_of(tables, hp, s, i) -> float``: the action executed for choice ``i`` in ``s``.
+    #: ``action_of(tables, hp, s, i) -> float``: the action executed for choice ``i`` in ``s``
+    #: (for actions of shape ``(d,)``, ``d > 1``, a float64 array of shape ``(d,)``, a view of the
+    #: tables: the Python path copies it; the compiled engine takes floats only).
     action_of: typing.Callable
 
 
@@ -160,12 +164,41 @@ class SMCTables(NamedTuple):
     state_visits: np.ndarray
 
 
+class SMCTablesND(NamedTuple):
+    """:class:`~smc_marl.agents.smc.SMCLearner`'s tables for samples in ``d`` action dimensions
+    (an action space of shape ``(d,)``, ``d > 1``, or ``action_kernel`` other than ``"box"``): the fields of
+    :class:`SMCTables`, with ``actions`` of shape (n_states, N, d), and the work space of the move."""
+
+    #: ``A(s)``: the sampled actions of each state, sorted by their first coordinate, shape (n_states, N, d).
+    actions: np.ndarray
+    weights: np.ndarray
+    cum_weights: np.ndarray
+    values: np.ndarray
+    #: Work space of a resampling, shape (5, N).
+    scratch: np.ndarray
+    parents: np.ndarray
+    visits: np.ndarray
+    recent_visits: np.ndarray
+    tempering: np.ndarray
+    state_visits: np.ndarray
+    #: The action bounds (fixed), ``bounds[0]`` low and ``bounds[1]`` high, shape (2, d).
+    bounds: np.ndarray
+    #: Work space of the move: the children, the kernels' lower and upper corners, shape (3, N, d).
+    move_scratch: np.ndarray
+    #: Work space: the Gaussian kernel's bandwidth per dimension, shape (d,).
+    bandwidth: np.ndarray
+    #: Work space: a sort order, int64, shape (N,).
+    order: np.ndarray
+
+
 class SarsaTables(NamedTuple):
     """:class:`~smc_marl.agents.discrete_sarsa.DiscreteSarsa`'s tables."""
 
     #: ``Q(s, a_i)``, shape (n_states, n_actions).
     values: np.ndarray
-    #: The discrete actions ``a_1 .. a_n`` (fixed by the hyperparameters), shape (n_actions,).
+    #: The discrete actions ``a_1 .. a_n`` (fixed by the hyperparameters), shape (n_actions,); for
+    #: actions of shape ``(d,)``, ``d > 1``, the product grid, shape (n_actions**d, d) (``action_of``
+    #: then returns a row, which the compiled engine does not take).
     actions: np.ndarray
     #: Work space of the Boltzmann draw, shape (n_actions,).
     scratch: np.ndarray
@@ -249,6 +282,42 @@ class SMCHyperparameters(NamedTuple):
     ess_per_visit: float
     #: ``weight_measure="cells"``
     cell_weights: float
+
+
+class SMCHyperparametersND(NamedTuple):
+    """The hyperparameters of :class:`SMCTablesND`'s agent: those of :class:`SMCHyperparameters`
+    (``low`` and ``high`` are those of the first dimension; the bounds are in the tables) and the
+    kernel switches."""
+
+    alpha0: float
+    alpha_decay: float
+    gamma: float
+    tau0: float
+    tau_decay: float
+    sigma: float
+    literal_weights: float
+    parent_kernel: float
+    low: float
+    high: float
+    per_visit: float
+    child_visits: float
+    ess_tempering: float
+    ess_target: float
+    ess_decay: float
+    resample_min_visits: float
+    uniform_resampled_weights: float
+    min_width: float
+    interpolate_children: float
+    weighted_gate: float
+    keep_best: float
+    ess_per_visit: float
+    cell_weights: float
+    #: ``action_kernel="gaussian"``
+    gaussian_kernel: float
+    #: ``bandwidth="silverman"`` (else Scott's rule)
+    silverman: float
+    #: ``action_kernel="cube"``
+    cube_kernel: float
 
 
 class SarsaHyperparameters(NamedTuple):
