@@ -19,7 +19,8 @@ for name in sys.argv[1:]:
     m = importlib.import_module("envs." + name)
     if hasattr(m, "parallel_env"):  # the engine ports of Gymnasium envs have Gymnasium's as their Python path
         m.parallel_env().reset(seed=0)
-    m.engine_env()
+    if hasattr(m, "engine_env"):  # multidim_bandit_v0 is Gymnasium-only
+        m.engine_env()
     loaded = sorted(k for k in sys.modules if k == "smc_marl" or k.startswith("smc_marl."))
     print(name, ",".join(loaded) or "-")
 """

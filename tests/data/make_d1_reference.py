@@ -7,7 +7,13 @@ d-dimensional actions existed. Made with
     PYTHONPATH=/tmp/ref6e .venv/bin/python tests/data/make_d1_reference.py tests/data/d1_reference_6e93bdc.npz
 
 (the script imports ``smc_marl`` and ``envs`` from ``PYTHONPATH``; it prints the path it imported
-from). The test runs the same :func:`runs` with the current code and compares every array bit for
+from). Since the bandit's noise is the normal quantile of its reset uniform (commit d03334e; other
+draws than the counter-based stream of 6e93bdc), the reference is made by the *agents* of 6e93bdc
+on the current envs:
+
+    git archive 6e93bdc smc_marl | tar -x -C /tmp/ref6e && cp -r envs /tmp/ref6e/envs
+    PYTHONPATH=/tmp/ref6e .venv/bin/python tests/data/make_d1_reference.py tests/data/d1_reference_6e93bdc.npz
+ The test runs the same :func:`runs` with the current code and compares every array bit for
 bit. Run with the current code instead, it writes what the current code gives.
 """
 
