@@ -3,6 +3,7 @@
 Particle-policy actor-critic agents for continuous-action PettingZoo games.
 """
 
+from .adapters import ParallelAdapter
 from .agents import ContinuousQLearning, DiscreteSarsa, SMCLearner, TileCodingSarsa
 from .training import History, evaluate, train, train_gym
 
@@ -13,4 +14,5 @@ __all__ = [
     "DiscreteSarsa",
     "TileCodingSarsa",
     "ContinuousQLearning",
-    "train", "evaluate", "train_gym", "History", "__version__"]
+    "train", "evaluate", "train_gym", "History", "__version__",
+    "ParallelAdapter"]
