@@ -50,6 +50,14 @@ DOCUMENTED = {
         dict(jobs=2, hold_steps=1, trials=5000, random_start=True, configs="0,1,2,3", cache="/tmp/pend",
              prefix="pendulum_hold1", eval_episodes=None),
     ),
+    "gym_control": (
+        "--env MountainCarContinuous-v0 --episodes 100 --seeds 10 --agents smc,cql --reward-scale 0.1 --quiet",
+        dict(env="MountainCarContinuous-v0", episodes=100, seeds=10, agents="smc,cql", reward_scale=0.1, quiet=True),
+    ),
+    "mpe_spread": (
+        "--seeds 5 --episodes 2000 --features nearest_landmark --n-intervals 8",
+        dict(seeds=5, episodes=2000, features="nearest_landmark", n_intervals=8),
+    ),
     "plot_gallery": ("--out docs/gallery", dict(out="docs/gallery")),
     "reproduce_boat": (
         "--seeds 20 --trials 200000 --out docs/boat --quiet",
