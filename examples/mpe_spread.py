@@ -1,12 +1,13 @@
 """Independent learners on mpe2's simple_spread (3 agents) through ``smc_marl.adapters.ParallelAdapter``.
 
 Each of the three agents is its own learner (``smc``: ``SMCLearner`` defaults; ``smc_paper``:
-``SMCLearner.paper``; ``cql``: ``ContinuousQLearning``; ``random``: uniform headings) and learns from
-its own reward only, through ``smc_marl.train``. The library's agents act in 1-D, so each agent's
+``SMCLearner.paper``; ``cql``: ``ContinuousQLearning``; ``random``: uniform headings; ``toward``: a
+fixed, hand-written reference that heads for the nearest landmark, which needs ``nearest_landmark``
+as the first feature) and learns from its own reward only, through ``smc_marl.train``. The library's agents act in 1-D, so each agent's
 action is a heading ``theta`` in ``[-pi, pi]`` (``HeadingAction``: full force towards ``theta``),
 and it observes ``--features`` of its 18 observation variables (``spread_features``; default its
-velocity and the position of the nearest landmark relative to it, bounds from the env's geometry:
-velocity +-2 per axis, relative positions +-2 per axis), each cut into ``--n-intervals``
+position of the nearest landmark relative to it, bounds from the env's geometry: relative
+positions +-2 per axis), each cut into ``--n-intervals``
 intervals. mpe2 1.2 ships ``simple_spread_v4`` (the v3 of PettingZoo's MPE with success on the last
 cycle reported as termination; with ``terminate_on_success=False``, as here, episodes end by the
 ``max_cycles`` time limit as in v3). Writes into ``--out``:
@@ -18,7 +19,7 @@ cycle reported as termination; with ``terminate_on_success=False``, as here, epi
 - ``{prefix}_returns.npz``: the team returns (seeds, episodes) per learner;
 - ``{prefix}_learning_curves.png``: IQM learning curves with 95% bootstrap bands.
 
-    python examples/mpe_spread.py --seeds 5 --episodes 2000
+    python examples/mpe_spread.py --seeds 5 --episodes 300 --last 50
 """
 
 from __future__ import annotations
@@ -38,7 +39,7 @@ sys.path.insert(0, os.path.abspath(os.path.join(os.path.dirname(__file__), "..")
 @dataclass
 class Args:
     learners: str = "smc,cql,random"
-    """comma-separated learners: smc, smc_paper, cql, random (each used by all three agents)"""
+    """comma-separated learners: smc, smc_paper, cql, random, toward (each used by all three agents)"""
     seeds: int = 5
     """independent runs per learner"""
     episodes: int = 2000
@@ -47,9 +48,9 @@ class Args:
     """base seed (run i: agents seeded 10 (seed + i) + k, the env 1000 + seed + i)"""
     max_cycles: int = 25
     """steps per episode (simple_spread's max_cycles)"""
-    features: str = "velocity,nearest_landmark"
+    features: str = "nearest_landmark"
     """comma-separated names of smc_marl.adapters.SPREAD_FEATURES each agent observes"""
-    n_intervals: int = 6
+    n_intervals: int = 8
     """intervals per observation variable"""
     last: int = 200
     """episodes of the final-performance window"""
@@ -68,9 +69,19 @@ def parse_args(argv=None) -> Args:
     return tyro.cli(Args, args=argv, description=__doc__)
 
 
-LEARNERS = ("smc", "smc_paper", "cql", "random")
+LEARNERS = ("smc", "smc_paper", "cql", "random", "toward")
 LABELS = {"smc": "SMCLearner (defaults)", "smc_paper": "SMCLearner.paper", "cql": "ContinuousQLearning",
-          "random": "random headings"}
+          "random": "random headings", "toward": "towards the nearest landmark (fixed)"}
+
+
+class TowardNearest:
+    """The fixed policy that heads for the nearest landmark (observation: its relative position first)."""
+
+    def act(self, obs, greedy=False):
+        return np.array([np.arctan2(obs[1], obs[0])])
+
+    def learn(self, reward, next_obs, terminated, truncated=False):
+        pass
 
 
 def make_env(args):
@@ -99,6 +110,8 @@ def make_learner(name, env, agent, seed, n_intervals):
         return smc_marl.ContinuousQLearning(obs, act, n_intervals=n_intervals, seed=seed)
     if name == "random":
         return RandomAgent(act, seed=seed)
+    if name == "toward":
+        return TowardNearest()
     raise ValueError(f"unknown learner {name!r}; choose from {', '.join(LEARNERS)}")
 
 
