@@ -80,8 +80,8 @@ def main(argv=None):
     p.add_argument("--quick", action="store_true", help="small budgets, one repeat")
     a = p.parse_args(argv)
     repeats = 1 if a.quick else a.repeats
-    budgets = {"Pendulum-v1": 5 if a.quick else 50, "MountainCarContinuous-v0": 2 if a.quick else 10,
-               "simple_spread_v4": 4 if a.quick else 40}
+    budgets = {"Pendulum-v1": 5 if a.quick else 30, "MountainCarContinuous-v0": 2 if a.quick else 6,
+               "simple_spread_v4": 4 if a.quick else 20}
     print(f"{os.cpu_count()} cores; load average {os.getloadavg()[0]:.2f}; python {platform.python_version()}; "
           f"median (min-max) of {repeats} runs after a warm-up")
     print(f"{'env':26s} {'agent':20s} {'decisions':>9s} {'dec/s wall':>22s} {'dec/cpu-s':>10s} {'cpu%':>5s}")
