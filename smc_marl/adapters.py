@@ -316,6 +316,9 @@ class ParallelAdapter(_ParallelEnv):
                 m.check(env.action_space(a), a)
                 self._action_spaces[a] = m.space
             self._maps[a] = m
+        #: the spaces by agent name (PettingZoo's attributes; the same objects the methods return)
+        self.observation_spaces = dict(self._observation_spaces)
+        self.action_spaces = dict(self._action_spaces)
 
     # PettingZoo API -------------------------------------------------------------------------
 

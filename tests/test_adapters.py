@@ -74,6 +74,7 @@ def test_stated_bounds_clip_and_pass_the_api_test():
     env = ParallelAdapter(spread(), features=[0, 1, 2, 3], low=-0.5, high=0.5)
     space = env.observation_space("agent_0")
     assert space.shape == (4,) and np.all(space.low == -0.5) and env.observation_space("agent_0") is space
+    assert env.observation_spaces["agent_0"] is space and env.action_spaces["agent_0"] is env.action_space("agent_0")
     obs, _ = env.reset(seed=1)
     for a, o in obs.items():
         assert env.observation_space(a).contains(o)
