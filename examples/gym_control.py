@@ -16,8 +16,8 @@ the env's own units. Through the Python path (``train_gym``), one process. Write
 - ``{prefix}_returns.npz``: the returns (seeds, episodes) and termination flags of each agent;
 - ``{prefix}_learning_curves.png``: IQM learning curves with 95% bootstrap bands.
 
-    python examples/gym_control.py --env Pendulum-v1 --episodes 1000 --seeds 10
-    python examples/gym_control.py --env MountainCarContinuous-v0 --episodes 100 --seeds 10
+    python examples/gym_control.py --env Pendulum-v1 --episodes 600 --seeds 10 --out docs/real_envs
+    python examples/gym_control.py --env MountainCarContinuous-v0 --episodes 30 --last 10 --eval-episodes 3 --seeds 10 --out docs/real_envs
 """
 
 from __future__ import annotations

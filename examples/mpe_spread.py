@@ -3,12 +3,11 @@
 Each of the three agents is its own learner (``smc``: ``SMCLearner`` defaults; ``smc_paper``:
 ``SMCLearner.paper``; ``cql``: ``ContinuousQLearning``; ``random``: uniform headings; ``toward``: a
 fixed, hand-written reference that heads for the nearest landmark, which needs ``nearest_landmark``
-as the first feature) and learns from its own reward only, through ``smc_marl.train``. The library's agents act in 1-D, so each agent's
-action is a heading ``theta`` in ``[-pi, pi]`` (``HeadingAction``: full force towards ``theta``),
-and it observes ``--features`` of its 18 observation variables (``spread_features``; default its
-position of the nearest landmark relative to it, bounds from the env's geometry: relative
-positions +-2 per axis), each cut into ``--n-intervals``
-intervals. mpe2 1.2 ships ``simple_spread_v4`` (the v3 of PettingZoo's MPE with success on the last
+as the first feature) and learns from its own reward only, through ``smc_marl.train``. The
+library's agents act in 1-D, so each agent's action is a heading ``theta`` in ``[-pi, pi]``
+(``HeadingAction``: full force towards ``theta``), and it observes ``--features`` of its 18
+observation variables (``spread_features``; default the position of the nearest landmark relative
+to it, bounds from the env's geometry: +-2 per axis), each cut into ``--n-intervals`` intervals. mpe2 1.2 ships ``simple_spread_v4`` (the v3 of PettingZoo's MPE with success on the last
 cycle reported as termination; with ``terminate_on_success=False``, as here, episodes end by the
 ``max_cycles`` time limit as in v3). Writes into ``--out``:
 
@@ -19,7 +18,8 @@ cycle reported as termination; with ``terminate_on_success=False``, as here, epi
 - ``{prefix}_returns.npz``: the team returns (seeds, episodes) per learner;
 - ``{prefix}_learning_curves.png``: IQM learning curves with 95% bootstrap bands.
 
-    python examples/mpe_spread.py --seeds 5 --episodes 300 --last 50
+    python examples/mpe_spread.py --seeds 5 --episodes 300 --last 50 --out docs/real_envs
+    python examples/mpe_spread.py --learners toward,random --seeds 5 --episodes 50 --last 50 --out docs/real_envs --prefix spread_reference
 """
 
 from __future__ import annotations
