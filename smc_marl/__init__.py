@@ -14,3 +14,6 @@ __all__ = [
     "TileCodingSarsa",
     "ContinuousQLearning",
     "train", "evaluate", "train_gym", "History", "__version__"]
+from .agents import AdaptiveSMCLearner  # noqa: E402
+
+__all__ += ["AdaptiveSMCLearner"]

@@ -6,3 +6,6 @@ from .smc import SMCLearner
 from .tile_coding import TileCodingSarsa
 
 __all__ = ["SMCLearner", "DiscreteSarsa", "TileCodingSarsa", "ContinuousQLearning"]
+from .adaptive_smc import AdaptiveSMCLearner  # noqa: E402
+
+__all__ += ["AdaptiveSMCLearner"]
