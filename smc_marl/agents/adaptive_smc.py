@@ -40,6 +40,8 @@ __all__ = ["AdaptiveSMCLearner", "AdaptiveSMCTables", "AdaptiveSMCHyperparameter
 #: the most leaves an agent may preallocate (its tables grow linearly with it)
 MAX_CELLS_LIMIT = 10**6
 WHEN_FULL = ("raise", "stop")
+CHILD_COUNTS = ("reset", "inherit")
+SPLIT_CRITERIA = ("value+action", "value")
 
 
 class AdaptiveSMCTables(NamedTuple):
@@ -63,10 +65,10 @@ class AdaptiveSMCTables(NamedTuple):
     node_threshold: np.ndarray  #: (2 max_cells - 1,) split point (obs[dim] >= threshold goes right)
     node_child: np.ndarray  #: (2 max_cells - 1, 2) int64 left and right child nodes
     node_leaf: np.ndarray  #: (2 max_cells - 1,) int64 the leaf slot of a leaf node, -1 inside
-    split_stats: np.ndarray  #: (max_cells, d, 2, 3) per variable and half: count, sum, sum of squares of TD errors
+    split_stats: np.ndarray  #: (max_cells, d, 2, 6) per variable and half: count, sums of delta, delta^2, a, a^2, a delta
     leaf_updates: np.ndarray  #: (max_cells,) updates of each leaf in the current test window
     min_widths: np.ndarray  #: (d,) narrowest leaf side per variable (fixed by min_cell_width)
-    last_delta: np.ndarray  #: (1,) TD error of the last update (read by refine)
+    last_step: np.ndarray  #: (2,) TD error and action of the last update (read by refine)
     current_obs: np.ndarray  #: (d,) the observation of s_t (written by act; refine's ``obs`` on the Python path)
     n_cells: np.ndarray  #: (3,) int64: leaves in use, trie nodes in use, splits refused (full, when_full="stop")
 
@@ -77,7 +79,8 @@ class AdaptiveSMCTables(NamedTuple):
 AdaptiveSMCHyperparameters = NamedTuple(
     "AdaptiveSMCHyperparameters",
     [(name, float) for name in SMCHyperparameters._fields]
-    + [("split_visits", float), ("split_threshold", float), ("min_half_visits", float), ("raise_when_full", float)],
+    + [("split_visits", float), ("split_threshold", float), ("min_half_visits", float), ("raise_when_full", float),
+       ("reset_child_counts", float), ("action_criterion", float)],
 )
 
 
@@ -96,17 +99,20 @@ def locate(tables, obs):
 def _adaptive_update(tables, hp, n_trials, s, i, reward, s2, i2, terminal, u):
     """:class:`~smc_marl.agents.smc.SMCLearner`'s update on leaf ``s``, recording the TD error first."""
     q = tables.values
-    tables.last_delta[0] = sarsa_target(reward, hp.gamma, q[s2, i2], terminal) - q[s, i]
+    tables.last_step[0] = sarsa_target(reward, hp.gamma, q[s2, i2], terminal) - q[s, i]
+    tables.last_step[1] = tables.actions[s, i]
     return _smc_update(tables, hp, n_trials, s, i, reward, s2, i2, terminal, u)
 
 
 @njit(cache=True)
-def split_leaf(tables, s, dim):
+def split_leaf(tables, s, dim, reset_counts=False):
     """Split leaf ``s`` at the middle of its side ``dim``; returns the new leaf's slot.
 
     The left half keeps slot ``s``, the right half takes the next free slot; both keep the
     parent's samples, weights, values and counts (a copy), and start empty split statistics.
-    The caller checks that a slot is free.
+    With ``reset_counts`` both children's counts (``visits``, ``recent_visits``,
+    ``state_visits``) restart at 0: fresh per-visit step sizes and a fresh ESS schedule (the
+    samples, weights and values are still the parent's). The caller checks that a slot is free.
     """
     n_leaves, n_nodes = tables.n_cells[0], tables.n_cells[1]
     r = n_leaves
@@ -143,6 +149,12 @@ def split_leaf(tables, s, dim):
         tables.leaf_high[r, k] = tables.leaf_high[s, k]
     tables.leaf_high[s, dim] = mid
     tables.leaf_low[r, dim] = mid
+    if reset_counts:
+        for k in (s, r):
+            for j in range(n):
+                tables.visits[k, j] = 0.0
+                tables.recent_visits[k, j] = 0.0
+            tables.state_visits[k] = 0.0
     _reset_stats(tables, s)
     _reset_stats(tables, r)
     tables.n_cells[0] = n_leaves + 1
@@ -155,15 +167,17 @@ def _reset_stats(tables, s):
     st = tables.split_stats
     for k in range(st.shape[1]):
         for h in range(2):
-            for m in range(3):
+            for m in range(st.shape[3]):
                 st[s, k, h, m] = 0.0
     tables.leaf_updates[s] = 0.0
 
 
 @njit(cache=True)
 def split_statistic(stats):
-    """Welch's t statistic of the TD errors of the two halves, ``stats`` of shape (2, 3) (count,
-    sum, sum of squares per half); 0 when a half has fewer than two errors."""
+    """Welch's t statistic of the mean TD errors of the two halves (value non-uniformity).
+
+    ``stats`` has shape (2, 6) (per half: count, sums of ``delta``, ``delta^2``, ``a``, ``a^2``,
+    ``a delta``; the first three are read); 0 when a half has fewer than two errors."""
     n0, n1 = stats[0, 0], stats[1, 0]
     if n0 < 2.0 or n1 < 2.0:
         return 0.0
@@ -178,6 +192,39 @@ def split_statistic(stats):
 
 
 @njit(cache=True)
+def slope_statistic(stats):
+    """The t statistic of the difference between the two halves' slopes of TD error on action.
+
+    In each half, the least-squares slope ``b_h = cov(a, delta) / var(a)`` of the TD errors on
+    the actions taken, with standard error ``sqrt(s_h^2 / (n_h var(a)))`` (``s_h^2`` the residual
+    variance); returns ``|b_0 - b_1| / sqrt(se_0^2 + se_1^2)``. Halves whose errors grow with the
+    action in one and shrink in the other prefer different actions (policy disagreement) even
+    when their mean values agree. 0 when a half has fewer than three errors or a single action.
+    ``stats`` as for :func:`split_statistic`.
+    """
+    b = np.zeros(2)
+    se2 = np.zeros(2)
+    for h in range(2):
+        n = stats[h, 0]
+        if n < 3.0:
+            return 0.0
+        ma, md = stats[h, 3] / n, stats[h, 1] / n
+        var_a = stats[h, 4] / n - ma * ma
+        if var_a <= 1e-12 * max(1.0, stats[h, 4] / n):
+            return 0.0
+        cov = stats[h, 5] / n - ma * md
+        var_d = max(stats[h, 2] / n - md * md, 0.0)
+        b[h] = cov / var_a
+        resid = max(var_d - b[h] * cov, 0.0) * n / (n - 2.0)
+        se2[h] = resid / (n * var_a)
+    gap = abs(b[0] - b[1])
+    se = math.sqrt(se2[0] + se2[1])
+    if se > 0.0:
+        return gap / se
+    return math.inf if gap > 0.0 else 0.0
+
+
+@njit(cache=True)
 def refine(tables, hp, s, obs):
     """Record the last TD error of leaf ``s`` (observed at ``obs``) and split ``s`` if the rule says so.
 
@@ -186,7 +233,7 @@ def refine(tables, hp, s, obs):
     ``when_full="raise"``; with ``"stop"`` the split is refused and counted in ``n_cells[2]``.
     """
     st = tables.split_stats
-    delta = tables.last_delta[0]
+    delta, a = tables.last_step[0], tables.last_step[1]
     d = obs.shape[0]
     for k in range(d):
         mid = 0.5 * (tables.leaf_low[s, k] + tables.leaf_high[s, k])
@@ -194,6 +241,9 @@ def refine(tables, hp, s, obs):
         st[s, k, h, 0] += 1.0
         st[s, k, h, 1] += delta
         st[s, k, h, 2] += delta * delta
+        st[s, k, h, 3] += a
+        st[s, k, h, 4] += a * a
+        st[s, k, h, 5] += a * delta
     tables.leaf_updates[s] += 1.0
     if tables.leaf_updates[s] < hp.split_visits:
         return 0
@@ -205,6 +255,8 @@ def refine(tables, hp, s, obs):
         if st[s, k, 0, 0] < hp.min_half_visits or st[s, k, 1, 0] < hp.min_half_visits:
             continue
         t = split_statistic(st[s, k])
+        if hp.action_criterion != 0.0:
+            t = max(t, slope_statistic(st[s, k]))
         if t > best_t:
             best, best_t = k, t
     _reset_stats(tables, s)  # a fresh test window either way
@@ -218,7 +270,7 @@ def refine(tables, hp, s, obs):
             )
         tables.n_cells[2] += 1
         return 0
-    split_leaf(tables, s, best)
+    split_leaf(tables, s, best, hp.reset_child_counts != 0.0)
     return 1
 
 
@@ -259,9 +311,10 @@ class AdaptiveSMCLearner(TabularAgent):
     split_visits : int, default 200
         Updates of a leaf per test window, in ``[4, 10**9]``: the split test runs after every
         ``split_visits`` updates of the leaf, on the TD errors of that window, which then restarts.
-    split_threshold : float, default 4.0
+    split_threshold : float, default 2.5
         Welch ``t`` statistic of the two halves' mean TD errors above which a leaf splits, in
-        ``[0, 1e6]`` (``1e6``: practically never, the agent stays one cell... use the grid then).
+        ``[0, 1e6]``: 0 splits every window (along the variable of largest ``t``), a refinement
+        driven by visits alone; ``1e6`` practically never splits (the agent stays one cell).
     min_half_visits : int or None, default None
         Errors each half needs in the window for its variable to be tested, in ``[2,
         split_visits]``; None: ``max(2, split_visits // 10)``.
@@ -269,6 +322,15 @@ class AdaptiveSMCLearner(TabularAgent):
         Narrowest side of a leaf as a fraction of each variable's range, in ``(0, 1]``: a leaf
         whose halves along a variable would be narrower is not split along it (``1/64`` allows six
         halvings per variable).
+    child_counts : {"inherit", "reset"}, default "inherit"
+        A child's counts (per-sample ``visits`` and ``recent_visits``, the leaf's ``state_visits``):
+        copied from the parent, or restarted at 0 (fresh step sizes ``alpha0`` and a fresh ESS
+        schedule, so that the child explores again). Samples, weights and values are always
+        copied. ``docs/continuous_critic.md`` has the measurements behind the default.
+    split_criterion : {"value+action", "value"}, default "value+action"
+        The statistic of a variable's halves: the larger of the mean-difference (value
+        non-uniformity) and the slope-difference (policy disagreement) ``t`` statistics, or the
+        first only (Notes).
     when_full : {"raise", "stop"}, default "raise"
         What a split does when all ``max_cells`` slots are in use: raise ``ValueError``, or be
         refused (counted in ``tables.n_cells[2]``) and learning go on.
@@ -293,26 +355,35 @@ class AdaptiveSMCLearner(TabularAgent):
     -----
     **Splitting rule** (variable-resolution discretisation, Munos and Moore 2002, here driven
     online by the TD errors of the on-policy SARSA critic). Let leaf ``C`` be a box with middle
-    ``m``. After each update of a sample of ``C`` at observation ``x`` with TD error
+    ``m``. After each update of a sample ``a`` of ``C`` at observation ``x`` with TD error
     ``delta = r + gamma Q(s', a') - Q(C, a)`` (taken before the update), :func:`refine` adds
-    ``delta`` to the statistics (count, sum, sum of squares) of the half ``x_k >= m_k`` or
-    ``x_k < m_k`` of *every* variable ``k``. Once ``C`` has had ``split_visits`` updates since its
-    creation or its last test, it is tested: for every variable ``k`` whose halves would be at least
-    ``min_cell_width`` of the range wide and each have ``min_half_visits`` errors, Welch's
-    statistic ``t_k = |mean_0 - mean_1| / sqrt(var_0 / n_0 + var_1 / n_1)`` of the two halves'
-    TD errors; ``C`` splits at ``m_k`` along the ``k`` of largest ``t_k`` if it exceeds
-    ``split_threshold``, and the window restarts either way. Since both halves are visited under
-    the same particle policy, the difference of their mean TD errors estimates the difference of
-    their values that one shared ``Q(C, .)`` cannot represent: Munos and Moore's "value
-    non-uniformity" criterion, measured from experience instead of a model. (TD errors along one
-    trajectory are correlated, so ``t_k`` overstates the evidence; ``split_threshold`` is a
-    tuning knob, not a significance level.)
+    ``delta`` and ``a`` to the statistics (count, sums of ``delta``, ``delta^2``, ``a``, ``a^2``,
+    ``a delta``) of the half ``x_k >= m_k`` or ``x_k < m_k`` of *every* variable ``k``. Once ``C``
+    has had ``split_visits`` updates since its creation or its last test, it is tested: for every
+    variable ``k`` whose halves would be at least ``min_cell_width`` of the range wide and each
+    have ``min_half_visits`` errors, ``t_k = max(t_value, t_action)``:
+
+    * ``t_value = |mean_0 - mean_1| / sqrt(var_0 / n_0 + var_1 / n_1)``, Welch's statistic of the
+      two halves' mean TD errors (:func:`split_statistic`). Both halves are visited under the
+      same particle policy, so the difference of their mean TD errors estimates the difference of
+      their values that one shared ``Q(C, .)`` cannot represent: Munos and Moore's *value
+      non-uniformity*, measured from experience instead of a model;
+    * ``t_action``, the t statistic of the difference between the halves' least-squares slopes of
+      ``delta`` on ``a`` (:func:`slope_statistic`): halves in which larger actions do better in
+      one and worse in the other want different actions even where their values agree, Munos and
+      Moore's *policy disagreement* to first order (``split_criterion="value"`` leaves it out).
+
+    ``C`` splits at ``m_k`` along the ``k`` of largest ``t_k`` if it exceeds ``split_threshold``,
+    and the window restarts either way. (TD errors along one trajectory are correlated, so
+    ``t_k`` overstates the evidence: ``split_threshold`` is a tuning knob, not a significance
+    level.)
 
     **A split** keeps the parent's slot for the lower half and takes the next free slot for the
     upper one; both children start with copies of the parent's samples, weights, cumulative
-    weights, values, visit counts and tempering state, so a sample index drawn in the parent
-    (the pending ``a_{t+1}``) is valid in either child, and the children continue from what the
-    parent had learned. The trie only grows: no cell is ever merged.
+    weights, values, tempering state and (by default, ``child_counts="inherit"``) counts, so a
+    sample index drawn in the parent (the pending ``a_{t+1}``) is valid in either child, and the
+    children continue from what the parent had learned. The trie only grows: no cell is ever
+    merged.
 
     **Per cell**, everything is :class:`~smc_marl.agents.smc.SMCLearner`'s (its compiled
     ``_smc_update`` is called on these tables): Eq. 1's SARSA critic, the Boltzmann or ESS-tempered
@@ -339,9 +410,11 @@ class AdaptiveSMCLearner(TabularAgent):
         *,
         max_cells=4096,
         split_visits=200,
-        split_threshold=4.0,
+        split_threshold=2.5,
         min_half_visits=None,
         min_cell_width=1.0 / 64,
+        child_counts="inherit",
+        split_criterion="value+action",
         when_full="raise",
         smc=None,
         seed=None,
@@ -377,6 +450,8 @@ class AdaptiveSMCLearner(TabularAgent):
         self.min_half_visits = min_half_visits
         self.min_cell_width = check_real("min_cell_width", min_cell_width, 0.0, 1.0, low_open=True)
         self.when_full = check_choice("when_full", when_full, WHEN_FULL)
+        self.child_counts = check_choice("child_counts", child_counts, CHILD_COUNTS)
+        self.split_criterion = check_choice("split_criterion", split_criterion, SPLIT_CRITERIA)
         checker = self.discretizer
         low = np.asarray(checker.low, dtype=np.float64).reshape(-1)
         high = np.asarray(checker.high, dtype=np.float64).reshape(-1)
@@ -406,13 +481,14 @@ class AdaptiveSMCLearner(TabularAgent):
             tempering=np.zeros(c), state_visits=np.zeros(c), leaf_low=leaf_low, leaf_high=leaf_high,
             leaf_node=leaf_node, node_dim=node_dim, node_threshold=np.zeros(m),
             node_child=np.full((m, 2), -1, dtype=np.int64), node_leaf=node_leaf,
-            split_stats=np.zeros((c, d, 2, 3)), leaf_updates=np.zeros(c),
-            min_widths=self.min_cell_width * (high - low), last_delta=np.zeros(1), current_obs=low.copy(),
+            split_stats=np.zeros((c, d, 2, 6)), leaf_updates=np.zeros(c),
+            min_widths=self.min_cell_width * (high - low), last_step=np.zeros(2), current_obs=low.copy(),
             n_cells=np.array([1, 1, 0], dtype=np.int64),
         )  # fmt: skip
         self.hyperparameters = record(
             AdaptiveSMCHyperparameters, **inner.hyperparameters._asdict(), split_visits=self.split_visits,
             split_threshold=self.split_threshold, min_half_visits=half, raise_when_full=self.when_full == "raise",
+            reset_child_counts=self.child_counts == "reset", action_criterion=self.split_criterion == "value+action",
         )  # fmt: skip
         #: the four compiled functions of the engine protocol (greedy as SMCLearner's ``greedy`` setting)
         self.functions = AgentFunctions(
@@ -480,6 +556,11 @@ class AdaptiveSMCLearner(TabularAgent):
         super().end_episode()
 
     # ------------------------------------------------------------------ inspection
+    @property
+    def visits(self):
+        """Updates of each sample, shape ``(max_cells, N)`` (rows of the leaves in use first)."""
+        return self.tables.visits
+
     def leaf_boxes(self):
         """``(low, high)`` of the leaves in use, arrays of shape ``(n_cells, d)`` (copies)."""
         k = self.n_cells
@@ -498,7 +579,7 @@ class AdaptiveSMCLearner(TabularAgent):
         for name, a in zip(t._fields, t):
             if name.startswith("node_"):
                 used += a[:nodes].nbytes
-            elif a.shape[:1] == (self.max_cells,) and name not in ("scratch", "parents", "min_widths", "last_delta", "n_cells"):
+            elif a.shape[:1] == (self.max_cells,):
                 used += a[:k].nbytes
             else:
                 used += a.nbytes
