@@ -8,6 +8,8 @@ Trains, on the Python path (``smc_marl.train_gym``, one process), per seed:
   (``--split-threshold``, ``--split-visits``);
 - ``one-cell``: the same agent with splitting off (``split_threshold=1e6``): a control, what one
   particle set for the whole observation box does;
+- ``soft``: :class:`smc_marl.agents.soft_particles.SoftParticleLearner`, one shared particle set
+  weighted per state by a tile-coded linear critic (8 tilings of 8 tiles per variable);
 
 all with the same per-cell SMC settings (SMCLearner's defaults, ``--n-samples``). It prints and writes
 (``--out``) a markdown table per env: the mean return of the last 10% of the training episodes and
@@ -46,8 +48,8 @@ class Args:
     """runs per agent (seeds 0..seeds-1)"""
     eval_episodes: int = 10
     """greedy evaluation episodes after training"""
-    agents: str = "grid,adaptive,one-cell"
-    """comma-separated: grid, adaptive, one-cell"""
+    agents: str = "grid,adaptive,one-cell,soft"
+    """comma-separated: grid, adaptive, one-cell, soft"""
     n_samples: int = 10
     """particles per cell (all agents)"""
     split_visits: int = 200
@@ -70,9 +72,9 @@ def parse_args(argv=None) -> Args:
     args = tyro.cli(Args, args=argv, description=__doc__)
     if args.env not in ENVS:
         raise SystemExit(f"--env must be one of {ENVS}, got {args.env!r}")
-    bad = set(args.agents.split(",")) - {"grid", "adaptive", "one-cell"}
+    bad = set(args.agents.split(",")) - {"grid", "adaptive", "one-cell", "soft"}
     if bad:
-        raise SystemExit(f"--agents takes grid, adaptive, one-cell; got {sorted(bad)}")
+        raise SystemExit(f"--agents takes grid, adaptive, one-cell, soft; got {sorted(bad)}")
     return args
 
 
@@ -90,8 +92,11 @@ def make_env(args):
 
 def make_agent(name, env, grid, args, seed):
     from smc_marl import AdaptiveSMCLearner, SMCLearner
+    from smc_marl.agents.soft_particles import SoftParticleLearner
 
     smc = dict(n_samples=args.n_samples)
+    if name == "soft":
+        return SoftParticleLearner(env.observation_space, env.action_space, n_samples=args.n_samples, seed=seed)
     if name == "grid":
         return SMCLearner(env.observation_space, env.action_space, n_intervals=grid, seed=seed, **smc)
     threshold = args.split_threshold if name == "adaptive" else 1e6

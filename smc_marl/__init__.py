@@ -17,3 +17,6 @@ __all__ = [
 from .agents import AdaptiveSMCLearner  # noqa: E402
 
 __all__ += ["AdaptiveSMCLearner"]
+from .agents import SoftParticleLearner  # noqa: E402
+
+__all__ += ["SoftParticleLearner"]

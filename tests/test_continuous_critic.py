@@ -334,3 +334,47 @@ def test_bad_spaces_and_observations():
             a.act(bad)
     with pytest.raises(RuntimeError, match="before act"):
         a.learn(0.0, [0.5, 0.5], False)
+
+
+# ------------------------------------------------------------------ the shared-particle candidate
+from smc_marl import SoftParticleLearner  # noqa: E402
+from smc_marl.agents.soft_particles import soft_locate  # noqa: E402
+
+
+def test_soft_locate_reuses_the_slot_of_the_same_tiles():
+    a = SoftParticleLearner(OBS, ACT, n_tilings=4, n_tiles=4, seed=0)
+    t = a.tables
+    x, y = np.array([0.1, -1.9]), np.array([0.9, 1.9])
+    s = soft_locate(t, x)
+    assert soft_locate(t, x) == s and soft_locate(t, x + 1e-9) == s
+    s2 = soft_locate(t, y)
+    assert s2 == 1 - s and not np.array_equal(t.active[0], t.active[1])
+    assert np.all((t.active >= 0) & (t.active < t.theta.shape[0]))
+    # each tiling's index lies in its own block of (n_tiles + 1)^d features
+    block = (4 + 1) ** 2
+    assert np.all(t.active[s2] // block == np.arange(4))
+
+
+def test_soft_particles_learn_the_toy_task_and_repeat_per_seed():
+    runs = []
+    for seed in (0, 0):
+        a = SoftParticleLearner(OBS, ACT, seed=seed, resample_every=200)
+        toy_episodes(a, 2000)
+        runs.append(a)
+    a, b = runs
+    for name in a.tables._fields:
+        np.testing.assert_array_equal(getattr(a.tables, name), getattr(b.tables, name), err_msg=name)
+    assert a.act(np.array([0.2, 0.0]), greedy=True)[0] < -0.25 and a.act(np.array([0.8, 0.0]), greedy=True)[0] > 0.25
+    assert a.table_problems() == []
+    assert np.all((a.tables.actions >= -1) & (a.tables.actions <= 1))
+
+
+@pytest.mark.parametrize(
+    "kw, match",
+    [(dict(n_samples=1), "n_samples"), (dict(n_tilings=0), "n_tilings"), (dict(n_tiles=65), "n_tiles"),
+     (dict(sigma=0.0), "sigma"), (dict(mean_rate=2.0), "mean_rate"), (dict(resample_every=-1), "resample_every"),
+     (dict(min_width=-0.1), "min_width"), (dict(alpha0=0.0), "alpha0")],
+)
+def test_soft_bad_hyperparameters(kw, match):
+    with pytest.raises(ValueError, match=match):
+        SoftParticleLearner(OBS, ACT, **kw)

@@ -9,3 +9,6 @@ __all__ = ["SMCLearner", "DiscreteSarsa", "TileCodingSarsa", "ContinuousQLearnin
 from .adaptive_smc import AdaptiveSMCLearner  # noqa: E402
 
 __all__ += ["AdaptiveSMCLearner"]
+from .soft_particles import SoftParticleLearner  # noqa: E402
+
+__all__ += ["SoftParticleLearner"]
