@@ -76,6 +76,24 @@ def test_reset_child_counts():
     assert np.all(t.visits[:2] == 0) and np.all(t.state_visits[:2] == 0)
 
 
+def test_share_child_counts():
+    a = agent(child_counts="share")
+    toy_episodes(a, 50)
+    t = a.tables
+    v, sv = t.visits[0].copy(), t.state_visits[0]
+    split_leaf(t, 0, 0, False, 0.25)
+    np.testing.assert_allclose(t.visits[0], 0.25 * v)
+    np.testing.assert_allclose(t.visits[1], 0.75 * v)
+    assert t.state_visits[0] == pytest.approx(0.25 * sv) and t.state_visits[1] == pytest.approx(0.75 * sv)
+    # through refine: the share is the window's fraction of errors in the lower half
+    b = agent(child_counts="share", split_visits=40, split_threshold=3.0)
+    b.tables.state_visits[0] = 100.0
+    xs = np.c_[np.r_[np.full(10, 0.2), np.full(30, 0.8)], np.zeros(40)]
+    _feed(b, 0, xs, np.r_[np.ones(10), -np.ones(30)] + np.linspace(0, 0.01, 40))
+    assert b.n_cells == 2
+    assert b.tables.state_visits[0] == pytest.approx(25.0) and b.tables.state_visits[1] == pytest.approx(75.0)
+
+
 @settings(max_examples=40, deadline=None)
 @given(
     splits=st.lists(st.tuples(st.integers(0, 10**6), st.integers(0, 1)), min_size=0, max_size=20),
@@ -310,6 +328,7 @@ def test_memory_counts_cells_in_use():
         (dict(min_cell_width=1.5), "min_cell_width"),
         (dict(when_full="grow"), "when_full"),
         (dict(child_counts="half"), "child_counts"),
+        (dict(split_criterion="policy"), "split_criterion"),
         (dict(smc=[1]), "smc must be a dict"),
         (dict(smc=dict(n_intervals=4)), "must not set"),
         (dict(smc=dict(n_samples=1)), "n_samples"),

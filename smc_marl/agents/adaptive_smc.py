@@ -40,8 +40,16 @@ __all__ = ["AdaptiveSMCLearner", "AdaptiveSMCTables", "AdaptiveSMCHyperparameter
 #: the most leaves an agent may preallocate (its tables grow linearly with it)
 MAX_CELLS_LIMIT = 10**6
 WHEN_FULL = ("raise", "stop")
-CHILD_COUNTS = ("reset", "inherit")
+CHILD_COUNTS = ("inherit", "share", "reset")
 SPLIT_CRITERIA = ("value+action", "value")
+
+#: The per-cell settings in which this agent departs from :class:`~smc_marl.agents.smc.SMCLearner`'s
+#: defaults (``smc`` overrides them): the ESS target anneals with the trials, not with each
+#: cell's own updates. A large cell is visited by most steps, so a per-visit schedule made the
+#: root greedy before it had split, and a greedy cell shows no action dependence for the split
+#: test (swing-up pendulum, docs/continuous_critic.md: 4 cells and no learning after 600 trials,
+#: against 347 cells with the per-trial schedule).
+SMC_DEFAULTS = {"ess_schedule": "trial"}
 
 
 class AdaptiveSMCTables(NamedTuple):
@@ -80,7 +88,7 @@ AdaptiveSMCHyperparameters = NamedTuple(
     "AdaptiveSMCHyperparameters",
     [(name, float) for name in SMCHyperparameters._fields]
     + [("split_visits", float), ("split_threshold", float), ("min_half_visits", float), ("raise_when_full", float),
-       ("reset_child_counts", float), ("action_criterion", float)],
+       ("reset_child_counts", float), ("share_child_counts", float), ("action_criterion", float)],
 )
 
 
@@ -105,14 +113,16 @@ def _adaptive_update(tables, hp, n_trials, s, i, reward, s2, i2, terminal, u):
 
 
 @njit(cache=True)
-def split_leaf(tables, s, dim, reset_counts=False):
+def split_leaf(tables, s, dim, reset_counts=False, share=-1.0):
     """Split leaf ``s`` at the middle of its side ``dim``; returns the new leaf's slot.
 
     The left half keeps slot ``s``, the right half takes the next free slot; both keep the
     parent's samples, weights, values and counts (a copy), and start empty split statistics.
     With ``reset_counts`` both children's counts (``visits``, ``recent_visits``,
     ``state_visits``) restart at 0: fresh per-visit step sizes and a fresh ESS schedule (the
-    samples, weights and values are still the parent's). The caller checks that a slot is free.
+    samples, weights and values are still the parent's). With ``share`` in ``[0, 1]`` instead, the
+    lower child keeps that fraction of the parent's counts and the upper one the rest. The caller
+    checks that a slot is free.
     """
     n_leaves, n_nodes = tables.n_cells[0], tables.n_cells[1]
     r = n_leaves
@@ -155,6 +165,12 @@ def split_leaf(tables, s, dim, reset_counts=False):
                 tables.visits[k, j] = 0.0
                 tables.recent_visits[k, j] = 0.0
             tables.state_visits[k] = 0.0
+    elif share >= 0.0:
+        for k, f in ((s, share), (r, 1.0 - share)):
+            for j in range(n):
+                tables.visits[k, j] *= f
+                tables.recent_visits[k, j] *= f
+            tables.state_visits[k] *= f
     _reset_stats(tables, s)
     _reset_stats(tables, r)
     tables.n_cells[0] = n_leaves + 1
@@ -259,6 +275,9 @@ def refine(tables, hp, s, obs):
             t = max(t, slope_statistic(st[s, k]))
         if t > best_t:
             best, best_t = k, t
+    share = -1.0
+    if best >= 0 and hp.share_child_counts != 0.0:
+        share = st[s, best, 0, 0] / (st[s, best, 0, 0] + st[s, best, 1, 0])
     _reset_stats(tables, s)  # a fresh test window either way
     if best < 0:
         return 0
@@ -270,7 +289,7 @@ def refine(tables, hp, s, obs):
             )
         tables.n_cells[2] += 1
         return 0
-    split_leaf(tables, s, best, hp.reset_child_counts != 0.0)
+    split_leaf(tables, s, best, hp.reset_child_counts != 0.0, share)
     return 1
 
 
@@ -322,10 +341,11 @@ class AdaptiveSMCLearner(TabularAgent):
         Narrowest side of a leaf as a fraction of each variable's range, in ``(0, 1]``: a leaf
         whose halves along a variable would be narrower is not split along it (``1/64`` allows six
         halvings per variable).
-    child_counts : {"inherit", "reset"}, default "inherit"
+    child_counts : {"inherit", "share", "reset"}, default "inherit"
         A child's counts (per-sample ``visits`` and ``recent_visits``, the leaf's ``state_visits``):
-        copied from the parent, or restarted at 0 (fresh step sizes ``alpha0`` and a fresh ESS
-        schedule, so that the child explores again). Samples, weights and values are always
+        copied from the parent; shared between the children in proportion to the test window's
+        errors in each half (the counts a child would have had); or restarted at 0 (fresh step
+        sizes ``alpha0`` and a fresh ESS schedule, so that the child explores again). Samples, weights and values are always
         copied. ``docs/continuous_critic.md`` has the measurements behind the default.
     split_criterion : {"value+action", "value"}, default "value+action"
         The statistic of a variable's halves: the larger of the mean-difference (value
@@ -336,8 +356,9 @@ class AdaptiveSMCLearner(TabularAgent):
         refused (counted in ``tables.n_cells[2]``) and learning go on.
     smc : dict or None, default None
         Keyword arguments of :class:`~smc_marl.agents.smc.SMCLearner` for the per-cell SMC step
-        (``n_samples``, ``alpha0``, ``temperature``, ...; not ``n_intervals`` or ``seed``); None:
-        its defaults. They are checked by that class, with its error messages.
+        (``n_samples``, ``alpha0``, ``temperature``, ...; not ``n_intervals`` or ``seed``), on top
+        of its defaults and :data:`SMC_DEFAULTS` (``ess_schedule="trial"``). They are checked by
+        that class, with its error messages.
     seed : int, numpy.random.SeedSequence or None
         Seeds the agent's ``numpy.random.Generator`` (the root's ``N`` prior samples and every
         later draw).
@@ -433,7 +454,7 @@ class AdaptiveSMCLearner(TabularAgent):
         if bad:
             raise ValueError(f"smc must not set {bad}: the partition replaces the grid and the agent has its own seed")
         # the per-cell settings, checked by SMCLearner itself (one cell: a Discrete(1) space)
-        inner = SMCLearner(spaces.Discrete(1), action_space, seed=0, **smc)
+        inner = SMCLearner(spaces.Discrete(1), action_space, seed=0, **{**SMC_DEFAULTS, **smc})
         super().__init__(
             observation_space, action_space, n_intervals=1, alpha0=inner.alpha0, alpha_decay=inner.alpha_decay,
             gamma=inner.gamma, seed=seed,
@@ -488,7 +509,8 @@ class AdaptiveSMCLearner(TabularAgent):
         self.hyperparameters = record(
             AdaptiveSMCHyperparameters, **inner.hyperparameters._asdict(), split_visits=self.split_visits,
             split_threshold=self.split_threshold, min_half_visits=half, raise_when_full=self.when_full == "raise",
-            reset_child_counts=self.child_counts == "reset", action_criterion=self.split_criterion == "value+action",
+            reset_child_counts=self.child_counts == "reset", share_child_counts=self.child_counts == "share",
+            action_criterion=self.split_criterion == "value+action",
         )  # fmt: skip
         #: the four compiled functions of the engine protocol (greedy as SMCLearner's ``greedy`` setting)
         self.functions = AgentFunctions(
