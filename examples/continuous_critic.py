@@ -60,6 +60,8 @@ class Args:
     """AdaptiveSMCLearner's child_counts: reset or inherit"""
     split_criterion: str = "value+action"
     """AdaptiveSMCLearner's split_criterion: value+action or value"""
+    ess_schedule: str = ""
+    """the per-cell SMC setting ess_schedule (trial or visit) for grid, adaptive and one-cell; empty: each agent's default (grid: visit, adaptive: trial)"""
     max_cells: int = 4096
     """AdaptiveSMCLearner's preallocated leaves"""
     hold_steps: int = 5
@@ -95,6 +97,8 @@ def make_agent(name, env, grid, args, seed):
     from smc_marl.agents.soft_particles import SoftParticleLearner
 
     smc = dict(n_samples=args.n_samples)
+    if args.ess_schedule:
+        smc["ess_schedule"] = args.ess_schedule
     if name == "soft":
         return SoftParticleLearner(env.observation_space, env.action_space, n_samples=args.n_samples, seed=seed)
     if name == "grid":
@@ -139,7 +143,8 @@ def table(rows, args):
     lines = [
         f"`{args.env}`, {args.episodes} training episodes, {args.seeds} seeds, N = {args.n_samples}; "
         f"adaptive: split_visits = {args.split_visits}, split_threshold = {args.split_threshold:g}, "
-        f"child_counts = {args.child_counts}, split_criterion = {args.split_criterion}",
+        f"child_counts = {args.child_counts}, split_criterion = {args.split_criterion}"
+        + (f"; ess_schedule = {args.ess_schedule} for all SMC agents" if args.ess_schedule else ""),
         "",
         "| agent | return, first 10% | return, last 10% (95% CI) | greedy return (95% CI) | cells (min-max) "
         "| bytes in use | bytes allocated | s per run |",

@@ -42,6 +42,7 @@ MAX_CELLS_LIMIT = 10**6
 WHEN_FULL = ("raise", "stop")
 CHILD_COUNTS = ("inherit", "share", "reset")
 SPLIT_CRITERIA = ("value+action", "value")
+SPLIT_POINTS = ("middle", "mean")
 
 #: The per-cell settings in which this agent departs from :class:`~smc_marl.agents.smc.SMCLearner`'s
 #: defaults (``smc`` overrides them): the ESS target anneals with the trials, not with each
@@ -73,7 +74,8 @@ class AdaptiveSMCTables(NamedTuple):
     node_threshold: np.ndarray  #: (2 max_cells - 1,) split point (obs[dim] >= threshold goes right)
     node_child: np.ndarray  #: (2 max_cells - 1, 2) int64 left and right child nodes
     node_leaf: np.ndarray  #: (2 max_cells - 1,) int64 the leaf slot of a leaf node, -1 inside
-    split_stats: np.ndarray  #: (max_cells, d, 2, 6) per variable and half: count, sums of delta, delta^2, a, a^2, a delta
+    split_stats: np.ndarray  #: (max_cells, d, 2, 7) per variable and half: count, sums of delta, delta^2, a, a^2, a delta, x_k
+    pivots: np.ndarray  #: (max_cells, d) where each variable's halves meet (and a split along it would cut)
     leaf_updates: np.ndarray  #: (max_cells,) updates of each leaf in the current test window
     min_widths: np.ndarray  #: (d,) narrowest leaf side per variable (fixed by min_cell_width)
     last_step: np.ndarray  #: (2,) TD error and action of the last update (read by refine)
@@ -88,7 +90,8 @@ AdaptiveSMCHyperparameters = NamedTuple(
     "AdaptiveSMCHyperparameters",
     [(name, float) for name in SMCHyperparameters._fields]
     + [("split_visits", float), ("split_threshold", float), ("min_half_visits", float), ("raise_when_full", float),
-       ("reset_child_counts", float), ("share_child_counts", float), ("action_criterion", float)],
+       ("reset_child_counts", float), ("share_child_counts", float), ("action_criterion", float),
+       ("mean_pivots", float)],
 )
 
 
@@ -114,7 +117,8 @@ def _adaptive_update(tables, hp, n_trials, s, i, reward, s2, i2, terminal, u):
 
 @njit(cache=True)
 def split_leaf(tables, s, dim, reset_counts=False, share=-1.0):
-    """Split leaf ``s`` at the middle of its side ``dim``; returns the new leaf's slot.
+    """Split leaf ``s`` at its pivot along ``dim`` (the middle unless ``split_point="mean"``
+    moved it); returns the new leaf's slot. The children's pivots are their boxes' middles.
 
     The left half keeps slot ``s``, the right half takes the next free slot; both keep the
     parent's samples, weights, values and counts (a copy), and start empty split statistics.
@@ -127,7 +131,7 @@ def split_leaf(tables, s, dim, reset_counts=False, share=-1.0):
     n_leaves, n_nodes = tables.n_cells[0], tables.n_cells[1]
     r = n_leaves
     node = tables.leaf_node[s]
-    mid = 0.5 * (tables.leaf_low[s, dim] + tables.leaf_high[s, dim])
+    mid = tables.pivots[s, dim]
     left, right = n_nodes, n_nodes + 1
     tables.node_dim[node] = dim
     tables.node_threshold[node] = mid
@@ -159,6 +163,9 @@ def split_leaf(tables, s, dim, reset_counts=False, share=-1.0):
         tables.leaf_high[r, k] = tables.leaf_high[s, k]
     tables.leaf_high[s, dim] = mid
     tables.leaf_low[r, dim] = mid
+    for k in range(d):
+        tables.pivots[s, k] = 0.5 * (tables.leaf_low[s, k] + tables.leaf_high[s, k])
+        tables.pivots[r, k] = 0.5 * (tables.leaf_low[r, k] + tables.leaf_high[r, k])
     if reset_counts:
         for k in (s, r):
             for j in range(n):
@@ -252,14 +259,14 @@ def refine(tables, hp, s, obs):
     delta, a = tables.last_step[0], tables.last_step[1]
     d = obs.shape[0]
     for k in range(d):
-        mid = 0.5 * (tables.leaf_low[s, k] + tables.leaf_high[s, k])
-        h = 1 if obs[k] >= mid else 0
+        h = 1 if obs[k] >= tables.pivots[s, k] else 0
         st[s, k, h, 0] += 1.0
         st[s, k, h, 1] += delta
         st[s, k, h, 2] += delta * delta
         st[s, k, h, 3] += a
         st[s, k, h, 4] += a * a
         st[s, k, h, 5] += a * delta
+        st[s, k, h, 6] += obs[k]
     tables.leaf_updates[s] += 1.0
     if tables.leaf_updates[s] < hp.split_visits:
         return 0
@@ -278,6 +285,13 @@ def refine(tables, hp, s, obs):
     share = -1.0
     if best >= 0 and hp.share_child_counts != 0.0:
         share = st[s, best, 0, 0] / (st[s, best, 0, 0] + st[s, best, 1, 0])
+    if best < 0 and hp.mean_pivots != 0.0:
+        # no split: each pivot moves to the window's mean observation (kept min_widths inside)
+        for k in range(d):
+            lo, hi, w = tables.leaf_low[s, k], tables.leaf_high[s, k], tables.min_widths[k]
+            n_k = st[s, k, 0, 0] + st[s, k, 1, 0]
+            if n_k > 0.0 and hi - lo >= 2.0 * w:
+                tables.pivots[s, k] = min(max((st[s, k, 0, 6] + st[s, k, 1, 6]) / n_k, lo + w), hi - w)
     _reset_stats(tables, s)  # a fresh test window either way
     if best < 0:
         return 0
@@ -297,6 +311,8 @@ def refine(tables, hp, s, obs):
 class _Locator:
     """Checks an observation (as the grid's :class:`~smc_marl.discretization.StateDiscretizer`
     does) and returns its leaf: what :meth:`TabularAgent.act` calls ``discretizer``."""
+
+    discrete = False  #: read by the engine's checks, as the grid's ``StateDiscretizer.discrete``
 
     def __init__(self, agent, checker):
         self.agent, self.checker = agent, checker
@@ -351,6 +367,10 @@ class AdaptiveSMCLearner(TabularAgent):
         The statistic of a variable's halves: the larger of the mean-difference (value
         non-uniformity) and the slope-difference (policy disagreement) ``t`` statistics, or the
         first only (Notes).
+    split_point : {"middle", "mean"}, default "middle"
+        Where a variable's halves meet: the middle of the leaf (Munos and Moore), or, after each
+        window without a split, the window's mean observation (kept ``min_cell_width`` inside the
+        leaf), so that a leaf whose visits crowd into one corner can still be cut between them.
     when_full : {"raise", "stop"}, default "raise"
         What a split does when all ``max_cells`` slots are in use: raise ``ValueError``, or be
         refused (counted in ``tables.n_cells[2]``) and learning go on.
@@ -436,6 +456,7 @@ class AdaptiveSMCLearner(TabularAgent):
         min_cell_width=1.0 / 64,
         child_counts="inherit",
         split_criterion="value+action",
+        split_point="middle",
         when_full="raise",
         smc=None,
         seed=None,
@@ -473,6 +494,7 @@ class AdaptiveSMCLearner(TabularAgent):
         self.when_full = check_choice("when_full", when_full, WHEN_FULL)
         self.child_counts = check_choice("child_counts", child_counts, CHILD_COUNTS)
         self.split_criterion = check_choice("split_criterion", split_criterion, SPLIT_CRITERIA)
+        self.split_point = check_choice("split_point", split_point, SPLIT_POINTS)
         checker = self.discretizer
         low = np.asarray(checker.low, dtype=np.float64).reshape(-1)
         high = np.asarray(checker.high, dtype=np.float64).reshape(-1)
@@ -502,7 +524,7 @@ class AdaptiveSMCLearner(TabularAgent):
             tempering=np.zeros(c), state_visits=np.zeros(c), leaf_low=leaf_low, leaf_high=leaf_high,
             leaf_node=leaf_node, node_dim=node_dim, node_threshold=np.zeros(m),
             node_child=np.full((m, 2), -1, dtype=np.int64), node_leaf=node_leaf,
-            split_stats=np.zeros((c, d, 2, 6)), leaf_updates=np.zeros(c),
+            split_stats=np.zeros((c, d, 2, 7)), pivots=np.tile(0.5 * (low + high), (c, 1)), leaf_updates=np.zeros(c),
             min_widths=self.min_cell_width * (high - low), last_step=np.zeros(2), current_obs=low.copy(),
             n_cells=np.array([1, 1, 0], dtype=np.int64),
         )  # fmt: skip
@@ -510,7 +532,7 @@ class AdaptiveSMCLearner(TabularAgent):
             AdaptiveSMCHyperparameters, **inner.hyperparameters._asdict(), split_visits=self.split_visits,
             split_threshold=self.split_threshold, min_half_visits=half, raise_when_full=self.when_full == "raise",
             reset_child_counts=self.child_counts == "reset", share_child_counts=self.child_counts == "share",
-            action_criterion=self.split_criterion == "value+action",
+            action_criterion=self.split_criterion == "value+action", mean_pivots=self.split_point == "mean",
         )  # fmt: skip
         #: the four compiled functions of the engine protocol (greedy as SMCLearner's ``greedy`` setting)
         self.functions = AgentFunctions(

@@ -311,6 +311,7 @@ class SoftParticleLearner(TabularAgent):
         checker = self.discretizer
         self.discretizer = lambda obs: int(self._locate(self.tables, _vector(checker, obs)))
         self.discretizer.low, self.discretizer.high = checker.low, checker.high
+        self.discretizer.discrete = False
         self._loc = None
 
     @property
