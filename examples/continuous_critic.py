@@ -60,6 +60,8 @@ class Args:
     """AdaptiveSMCLearner's child_counts: reset or inherit"""
     split_criterion: str = "value+action"
     """AdaptiveSMCLearner's split_criterion: value+action or value"""
+    split_point: str = "middle"
+    """AdaptiveSMCLearner's split_point: middle or mean"""
     ess_schedule: str = ""
     """the per-cell SMC setting ess_schedule (trial or visit) for grid, adaptive and one-cell; empty: each agent's default (grid: visit, adaptive: trial)"""
     max_cells: int = 4096
@@ -107,7 +109,7 @@ def make_agent(name, env, grid, args, seed):
     return AdaptiveSMCLearner(
         env.observation_space, env.action_space, split_visits=args.split_visits, split_threshold=threshold,
         max_cells=args.max_cells, child_counts=args.child_counts,
-        split_criterion=args.split_criterion, smc=smc, seed=seed,
+        split_criterion=args.split_criterion, split_point=args.split_point, smc=smc, seed=seed,
     )  # fmt: skip
 
 
@@ -143,7 +145,8 @@ def table(rows, args):
     lines = [
         f"`{args.env}`, {args.episodes} training episodes, {args.seeds} seeds, N = {args.n_samples}; "
         f"adaptive: split_visits = {args.split_visits}, split_threshold = {args.split_threshold:g}, "
-        f"child_counts = {args.child_counts}, split_criterion = {args.split_criterion}"
+        f"child_counts = {args.child_counts}, split_criterion = {args.split_criterion}, "
+        f"split_point = {args.split_point}"
         + (f"; ess_schedule = {args.ess_schedule} for all SMC agents" if args.ess_schedule else ""),
         "",
         "| agent | return, first 10% | return, last 10% (95% CI) | greedy return (95% CI) | cells (min-max) "

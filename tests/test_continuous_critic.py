@@ -184,6 +184,22 @@ def test_refine_splits_where_the_halves_differ_and_only_there():
     assert b.n_cells == 1 and b.tables.leaf_updates[0] == 0 and np.all(b.tables.split_stats[0] == 0)
 
 
+@pytest.mark.parametrize("split_point", ["middle", "mean"])
+def test_mean_pivots_cut_between_visits_crowded_in_a_corner(split_point):
+    a = agent(split_visits=40, split_threshold=3.0, split_point=split_point)
+    rng = np.random.default_rng(2)
+    xs = np.c_[rng.uniform(0.8, 1.0, 80), rng.uniform(-2, 2, 80)]
+    deltas = np.where(xs[:, 0] >= 0.9, 1.0, -1.0) + 0.1 * rng.standard_normal(80)
+    out = _feed(a, 0, xs, deltas)
+    if split_point == "middle":  # every visit in the upper half of x: x is never tested
+        assert a.n_cells == 1 and a.tables.pivots[0, 0] == 0.5
+    else:  # the first window moves the pivot to the visits' mean; the second splits there
+        assert out[:40] == [0] * 40 and 1 in out[40:] and a.n_cells == 2
+        assert a.tables.node_dim[0] == 0 and abs(a.tables.node_threshold[0] - xs[:40, 0].mean()) < 1e-12
+        lo, hi = a.leaf_boxes()
+        np.testing.assert_allclose(a.tables.pivots[:2], 0.5 * (lo + hi))
+
+
 def test_min_cell_width_stops_splitting():
     a = agent(split_visits=4, split_threshold=0.0, min_half_visits=2, min_cell_width=0.5)
     xs = [[0.1, -1.5], [0.9, 1.5], [0.2, -1.0], [0.8, 1.0]] * 20
@@ -329,6 +345,7 @@ def test_memory_counts_cells_in_use():
         (dict(when_full="grow"), "when_full"),
         (dict(child_counts="half"), "child_counts"),
         (dict(split_criterion="policy"), "split_criterion"),
+        (dict(split_point="median"), "split_point"),
         (dict(smc=[1]), "smc must be a dict"),
         (dict(smc=dict(n_intervals=4)), "must not set"),
         (dict(smc=dict(n_samples=1)), "n_samples"),

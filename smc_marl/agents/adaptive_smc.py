@@ -395,8 +395,9 @@ class AdaptiveSMCLearner(TabularAgent):
     Notes
     -----
     **Splitting rule** (variable-resolution discretisation, Munos and Moore 2002, here driven
-    online by the TD errors of the on-policy SARSA critic). Let leaf ``C`` be a box with middle
-    ``m``. After each update of a sample ``a`` of ``C`` at observation ``x`` with TD error
+    online by the TD errors of the on-policy SARSA critic). Let leaf ``C`` be a box with pivot
+    ``m`` (its middle; with ``split_point="mean"``, after each window without a split, the mean
+    observation of that window, kept ``min_cell_width`` inside the box). After each update of a sample ``a`` of ``C`` at observation ``x`` with TD error
     ``delta = r + gamma Q(s', a') - Q(C, a)`` (taken before the update), :func:`refine` adds
     ``delta`` and ``a`` to the statistics (count, sums of ``delta``, ``delta^2``, ``a``, ``a^2``,
     ``a delta``) of the half ``x_k >= m_k`` or ``x_k < m_k`` of *every* variable ``k``. Once ``C``
@@ -414,10 +415,16 @@ class AdaptiveSMCLearner(TabularAgent):
       one and worse in the other want different actions even where their values agree, Munos and
       Moore's *policy disagreement* to first order (``split_criterion="value"`` leaves it out).
 
-    ``C`` splits at ``m_k`` along the ``k`` of largest ``t_k`` if it exceeds ``split_threshold``,
+    ``C`` splits at ``m_k`` along the ``k`` of largest ``t_k`` if it exceeds ``split_threshold``
+    (the children's pivots are their middles),
     and the window restarts either way. (TD errors along one trajectory are correlated, so
     ``t_k`` overstates the evidence: ``split_threshold`` is a tuning knob, not a significance
     level.)
+
+    With middle pivots, a leaf whose visits all fall into one corner (the swing-up pendulum
+    hanging near ``theta = +-pi``, ``omega = 0``, at the corners of the four quadrants after two
+    splits) never has errors in both halves of any variable and never splits again;
+    ``split_point="mean"`` moves the pivots between the visits.
 
     **A split** keeps the parent's slot for the lower half and takes the next free slot for the
     upper one; both children start with copies of the parent's samples, weights, cumulative
