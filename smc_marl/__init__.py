@@ -4,15 +4,29 @@ Particle-policy actor-critic agents for continuous-action PettingZoo games.
 """
 
 from .adapters import ParallelAdapter
-from .agents import ContinuousQLearning, DiscreteSarsa, SMCLearner, TileCodingSarsa
+from .agents import (
+    AdaptiveSMCLearner,
+    ContinuousQLearning,
+    DiscreteSarsa,
+    SMCLearner,
+    SoftParticleLearner,
+    TileCodingSarsa,
+)
 from .training import History, evaluate, train, train_gym
 
 __version__ = "0.1.0"
 
 __all__ = [
     "SMCLearner",
+    "AdaptiveSMCLearner",
+    "SoftParticleLearner",
     "DiscreteSarsa",
     "TileCodingSarsa",
     "ContinuousQLearning",
-    "train", "evaluate", "train_gym", "History", "__version__",
-    "ParallelAdapter"]
+    "ParallelAdapter",
+    "train",
+    "evaluate",
+    "train_gym",
+    "History",
+    "__version__",
+]
