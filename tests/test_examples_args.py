@@ -58,6 +58,10 @@ DOCUMENTED = {
         "--env swing_up --episodes 1000 --seeds 5 --agents adaptive --split-point mean --out docs/continuous_critic",
         dict(env="swing_up", episodes=1000, seeds=5, agents="adaptive", split_point="mean", out="docs/continuous_critic"),
     ),
+    "gym_engine": (
+        "--env Pendulum-v1 --episodes 20000 --seeds 10 --out docs/real_envs",
+        dict(env="Pendulum-v1", episodes=20000, seeds=10, out="docs/real_envs"),
+    ),
     "gym_control": (
         "--env MountainCarContinuous-v0 --episodes 100 --seeds 10 --agents smc,cql --reward-scale 0.1 --quiet",
         dict(env="MountainCarContinuous-v0", episodes=100, seeds=10, agents="smc,cql", reward_scale=0.1, quiet=True),

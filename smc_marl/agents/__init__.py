@@ -1,14 +1,17 @@
-"""The agents: SMC-learning and the paper's three baselines."""
+"""The agents: SMC-learning, the paper's three baselines, and SMC-learning over continuous observations."""
 
+from .adaptive_smc import AdaptiveSMCLearner
 from .continuous_q import ContinuousQLearning
 from .discrete_sarsa import DiscreteSarsa
 from .smc import SMCLearner
+from .soft_particles import SoftParticleLearner
 from .tile_coding import TileCodingSarsa
 
-__all__ = ["SMCLearner", "DiscreteSarsa", "TileCodingSarsa", "ContinuousQLearning"]
-from .adaptive_smc import AdaptiveSMCLearner  # noqa: E402
-
-__all__ += ["AdaptiveSMCLearner"]
-from .soft_particles import SoftParticleLearner  # noqa: E402
-
-__all__ += ["SoftParticleLearner"]
+__all__ = [
+    "SMCLearner",
+    "AdaptiveSMCLearner",
+    "SoftParticleLearner",
+    "DiscreteSarsa",
+    "TileCodingSarsa",
+    "ContinuousQLearning",
+]
