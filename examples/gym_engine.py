@@ -69,9 +69,12 @@ def _run(job):
     env_id, name, seed, episodes, n_intervals = job
     port = importlib.import_module(f"envs.{PORTS[env_id]}")
     spaces = gymnasium.make(env_id)
+    env = port.engine_env()
+    # one episode of a throw-away agent first: compiles (or loads) the loop outside the timed run
+    run(make_agent(name, spaces.observation_space, spaces.action_space, seed, n_intervals), env, 1, seed=0)
     agent = make_agent(name, spaces.observation_space, spaces.action_space, seed, n_intervals)
     t = time.process_time()
-    returns, lengths = run(agent, port.engine_env(), episodes, seed=1000 + seed)
+    returns, lengths = run(agent, env, episodes, seed=1000 + seed)
     return name, seed, returns, lengths, time.process_time() - t
 
 
