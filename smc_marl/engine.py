@@ -87,10 +87,16 @@ def _fill(rng, u):
 def _episodes(
     select, update, greedy, action_of, env_reset, env_step, env_observe, grid_index_, fill,
     tables, hp, counters, rngs, u_sel, u_upd, obs_low, obs_high, n_intervals,
-    env_params, env_aux, state, u_reset, u_step, obs, actions, live, rewards, terminated, truncated, s, i,
+    env_params, env_aux, state, u_reset, u_step, obs, obs_t, actions, live, rewards, terminated, truncated, s, i,
     n_episodes, env_rng, learn, returns, lengths,
 ):  # fmt: skip
-    """The episode loop (the order of :func:`smc_marl.training.train`, Algorithm 1's for each agent)."""
+    """The episode loop (the order of :func:`smc_marl.training.train`, Algorithm 1's for each agent).
+
+    ``locate_``, ``refine_`` and ``keep_obs_`` are the loop module's adapters (``_CELL_ADAPTERS``):
+    the grid index, nothing and nothing for a tabular agent; an agent's own partition functions
+    (``partition_functions``: ``locate(tables, obs)``, ``refine(tables, hp, s, obs_t)``) and a copy
+    of the observation of ``s_t`` for an agent whose cells change as it learns.
+    """
     n = live.shape[0]
     for ep in range(n_episodes):
         fill(env_rng, u_reset)
@@ -98,7 +104,8 @@ def _episodes(
         for k in range(n):
             live[k] = True
             env_observe(state, env_params, k, obs[k])
-            s[k] = grid_index_(obs[k], obs_low[k], obs_high[k], n_intervals[k])
+            s[k] = locate_(tables[k], obs[k], obs_low[k], obs_high[k], n_intervals[k])
+            keep_obs_(obs_t[k], obs[k])
             if learn:
                 fill(rngs[k], u_sel)
                 i[k] = select(tables[k], hp[k], counters[k][0], s[k], u_sel)
@@ -124,20 +131,24 @@ def _episodes(
                         i2 = i[k]
                     else:
                         env_observe(state, env_params, k, obs[k])
-                        s2 = grid_index_(obs[k], obs_low[k], obs_high[k], n_intervals[k])
+                        s2 = locate_(tables[k], obs[k], obs_low[k], obs_high[k], n_intervals[k])
                         fill(rngs[k], u_sel)
                         i2 = select(tables[k], hp[k], counters[k][0], s2, u_sel)
                     fill(rngs[k], u_upd)
                     i2 = update(
                         tables[k], hp[k], counters[k][0], s[k], i[k], rewards[k], s2, i2, terminated[k], u_upd
                     )
+                    if refine_(tables[k], hp[k], s[k], obs_t[k]) != 0 and not terminated[k]:
+                        # s_t's cell split; i2 indexes samples both halves copied: only the cell may change
+                        s2 = locate_(tables[k], obs[k], obs_low[k], obs_high[k], n_intervals[k])
+                    keep_obs_(obs_t[k], obs[k])
                     if ended:
                         counters[k][0] += 1
                     s[k] = s2
                     i[k] = i2
                 elif not ended:
                     env_observe(state, env_params, k, obs[k])
-                    s[k] = grid_index_(obs[k], obs_low[k], obs_high[k], n_intervals[k])
+                    s[k] = locate_(tables[k], obs[k], obs_low[k], obs_high[k], n_intervals[k])
                     i[k] = greedy(tables[k], s[k])
                 if ended:
                     live[k] = False
@@ -237,9 +248,47 @@ def env_observe(state, params, k, obs):
 """
 
 
+#: How the loop finds an agent's cell: the grid, or the agent's own partition (``partition_functions``).
+_CELL_ADAPTERS = {
+    "grid": """
+@njit({decorator})
+def locate_(tables, obs, low, high, n):
+    return grid_index_(obs, low, high, n)
+
+
+@njit({decorator})
+def refine_(tables, hp, s, obs):
+    return 0
+
+
+@njit({decorator})
+def keep_obs_(kept, obs):
+    pass
+""",
+    "partition": """
+@njit({decorator})
+def locate_(tables, obs, low, high, n):
+    return agent_locate(tables, obs)
+
+
+@njit({decorator})
+def refine_(tables, hp, s, obs):
+    return agent_refine(tables, hp, s, obs)
+
+
+@njit({decorator})
+def keep_obs_(kept, obs):
+    for j in range(obs.shape[0]):
+        kept[j] = obs[j]
+""",
+}
+#: The partition functions' names in the loop's namespace.
+_PARTITION_NAMES = ("agent_locate", "agent_refine")
+
+
 def _loop_source(kind, fast, cache, preamble=""):
     """The loop's module source: ``loop``, compiled with the build's flags, its body's code (and, for
-    ``kind="single"``, the EngineEnv's adapters)."""
+    ``kind="single_..."``, the EngineEnv's adapters)."""
     import ast
     import textwrap
 
@@ -250,9 +299,11 @@ def _loop_source(kind, fast, cache, preamble=""):
     fn.args.args = fn.args.args[len(taken):]
     fn.name = "loop"
     flags = [f"{k}={v!r}" for k, v in (_FAST_FLAGS if fast else {}).items()]
-    adapters = ""
-    if kind == "single":
-        adapters = _SINGLE_ADAPTERS.format(decorator=", ".join(['inline="always"'] + flags)) + "\n"
+    inline = ", ".join(['inline="always"'] + flags)
+    path, cells = kind.split("_")
+    adapters = _CELL_ADAPTERS[cells].format(decorator=inline) + "\n"
+    if path == "single":
+        adapters += _SINGLE_ADAPTERS.format(decorator=inline) + "\n"
     decorator = ", ".join([f"cache={cache}"] + flags)
     return f"{preamble}from numba import njit\n\n{adapters}\n@njit({decorator})\n{ast.unparse(tree)}\n"
 
@@ -267,7 +318,10 @@ def _loop_namespace(functions, fast, kind):
         fns = tuple(_fast_copy(f) for f in functions) + tuple(_fast_copy(f, inline="always") for f in helpers)
     else:
         fns = tuple(functions) + tuple(njit(inline="always")(f.py_func) for f in helpers)
-    names = _FUNCTION_NAMES if kind == "multi" else _FUNCTION_NAMES[:4] + _SINGLE_NAMES
+    path, cells = kind.split("_")
+    names = _FUNCTION_NAMES if path == "multi" else _FUNCTION_NAMES[:4] + _SINGLE_NAMES
+    if cells == "partition":  # the agent's locate and refine follow the env's functions
+        names = names + _PARTITION_NAMES
     return dict(zip(names + _HELPER_NAMES, fns))
 
 
@@ -388,10 +442,12 @@ def _build(kind, functions, fast):
     return namespace["loop"]
 
 
-def _loop_for(functions, args, fast=True, kind="single"):
+def _loop_for(functions, args, fast=True, kind="single_grid"):
     """The compiled loop for these functions, built (and compiled on ``args``, or loaded from numba's cache) on first use.
 
-    ``kind`` is ``"single"`` (:func:`run`) or ``"multi"`` (:func:`run_multi`).
+    ``kind`` is ``"single_grid"`` or ``"multi_grid"`` (an EngineEnv or a MultiEngineEnv, a tabular
+    agent), or ``"single_partition"``, ``"multi_partition"`` (an agent with ``partition_functions``,
+    whose last two entries of ``functions`` they are).
     """
     key = (kind, functions, fast)
     loop = _LOOPS.get(key)
@@ -553,12 +609,16 @@ def _drive(kind, ordered, env, state, n_reset_uniforms, episodes, seed, env_rng,
     rngs = tuple(a.rng for a in ordered)
     obs_low = np.stack([a.discretizer.low for a in ordered])
     obs_high = np.stack([a.discretizer.high for a in ordered])
-    n_intervals = np.stack([a.discretizer.n_intervals for a in ordered])
+    n_intervals = np.stack([  # (a partition agent's locate does not read it)
+        getattr(a.discretizer, "n_intervals", None) if hasattr(a.discretizer, "n_intervals")
+        else np.ones(env.obs_dim, dtype=np.int64) for a in ordered
+    ])  # fmt: skip
     u_sel = np.empty(ordered[0].n_select_uniforms)
     u_upd = np.empty(ordered[0].n_update_uniforms)
     u_reset = np.empty(n_reset_uniforms)
     u_step = np.empty(env.n_step_uniforms)
     obs = np.zeros((n, env.obs_dim))
+    obs_t = np.zeros((n, env.obs_dim))
     actions = np.zeros(n)
     live = np.zeros(n, dtype=np.bool_)
     rewards = np.zeros(n)
@@ -569,6 +629,9 @@ def _drive(kind, ordered, env, state, n_reset_uniforms, episodes, seed, env_rng,
     returns = np.zeros((n, episodes))
     lengths = np.zeros(episodes, dtype=np.int64)
     functions = _agent_functions(ordered[0]) + (env.reset, env.step, env.observe)
+    partition = tuple(getattr(ordered[0], "partition_functions", ()))
+    kind = f"{kind}_{'partition' if partition else 'grid'}"
+    functions += partition
     bar = tqdm(total=episodes, desc=desc, disable=not progress, leave=False)
     entries = {}
     done = 0
@@ -576,8 +639,8 @@ def _drive(kind, ordered, env, state, n_reset_uniforms, episodes, seed, env_rng,
         m = min(chunk, episodes - done)
         args = (
             tables, hp, counters, rngs, u_sel, u_upd, obs_low, obs_high, n_intervals,
-            env.params, env.aux, state, u_reset, u_step, obs, actions, live, rewards, terminated, truncated, s, i,
-            m, env_rng, bool(learn), returns[:, done:done + m], lengths[done:done + m],
+            env.params, env.aux, state, u_reset, u_step, obs, obs_t, actions, live, rewards, terminated, truncated,
+            s, i, m, env_rng, bool(learn), returns[:, done:done + m], lengths[done:done + m],
         )  # fmt: skip
         _call(_loop_for(functions, args, fast=fast, kind=kind), args, entries)
         done += m

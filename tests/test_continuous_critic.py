@@ -414,3 +414,25 @@ def test_soft_particles_learn_the_toy_task_and_repeat_per_seed():
 def test_soft_bad_hyperparameters(kw, match):
     with pytest.raises(ValueError, match=match):
         SoftParticleLearner(OBS, ACT, **kw)
+
+
+def test_engine_runs_the_adaptive_agent_as_the_python_path():
+    # the compiled engine with the agent's own locate and refine (partition_functions): the same
+    # returns, lengths, tables (but the Python path's record of s_t's observation) and generator
+    from envs import boat_v0
+    from smc_marl import train
+    from smc_marl.engine import run
+
+    env = boat_v0.parallel_env()
+    o, a_ = env.observation_space("boat_0"), env.action_space("boat_0")
+    py = AdaptiveSMCLearner(o, a_, split_visits=40, seed=2)
+    eng = AdaptiveSMCLearner(o, a_, split_visits=40, seed=2)
+    history = train(env, {"boat_0": py}, 150, seed=3)
+    returns, lengths = run(eng, boat_v0.engine_env(), 150, seed=3)
+    assert py.tables.n_cells[0] > 1 and eng.tables.n_cells[0] == py.tables.n_cells[0]
+    np.testing.assert_array_equal(returns, history.returns["boat_0"])
+    np.testing.assert_array_equal(lengths, history.lengths)
+    for name in py.tables._fields:
+        if name != "current_obs":
+            np.testing.assert_array_equal(getattr(py.tables, name), getattr(eng.tables, name), err_msg=name)
+    assert py.rng.bit_generator.state == eng.rng.bit_generator.state

@@ -215,6 +215,23 @@ def split_statistic(stats):
 
 
 @njit(cache=True)
+def _half_slope(stats, h):
+    """``(b_h, se_h^2)`` of half ``h`` (see :func:`slope_statistic`), or NaNs where it has none."""
+    n = stats[h, 0]
+    if n < 3.0:
+        return math.nan, math.nan
+    ma, md = stats[h, 3] / n, stats[h, 1] / n
+    var_a = stats[h, 4] / n - ma * ma
+    if var_a <= 1e-12 * max(1.0, stats[h, 4] / n):
+        return math.nan, math.nan
+    cov = stats[h, 5] / n - ma * md
+    var_d = max(stats[h, 2] / n - md * md, 0.0)
+    b = cov / var_a
+    resid = max(var_d - b * cov, 0.0) * n / (n - 2.0)
+    return b, resid / (n * var_a)
+
+
+@njit(cache=True)
 def slope_statistic(stats):
     """The t statistic of the difference between the two halves' slopes of TD error on action.
 
@@ -225,23 +242,14 @@ def slope_statistic(stats):
     when their mean values agree. 0 when a half has fewer than three errors or a single action.
     ``stats`` as for :func:`split_statistic`.
     """
-    b = np.zeros(2)
-    se2 = np.zeros(2)
-    for h in range(2):
-        n = stats[h, 0]
-        if n < 3.0:
-            return 0.0
-        ma, md = stats[h, 3] / n, stats[h, 1] / n
-        var_a = stats[h, 4] / n - ma * ma
-        if var_a <= 1e-12 * max(1.0, stats[h, 4] / n):
-            return 0.0
-        cov = stats[h, 5] / n - ma * md
-        var_d = max(stats[h, 2] / n - md * md, 0.0)
-        b[h] = cov / var_a
-        resid = max(var_d - b[h] * cov, 0.0) * n / (n - 2.0)
-        se2[h] = resid / (n * var_a)
-    gap = abs(b[0] - b[1])
-    se = math.sqrt(se2[0] + se2[1])
+    b0, se2_0 = _half_slope(stats, 0)  # scalars, no array: the engine compiles this without numba's runtime
+    if math.isnan(b0):
+        return 0.0
+    b1, se2_1 = _half_slope(stats, 1)
+    if math.isnan(b1):
+        return 0.0
+    gap = abs(b0 - b1)
+    se = math.sqrt(se2_0 + se2_1)
     if se > 0.0:
         return gap / se
     return math.inf if gap > 0.0 else 0.0
