@@ -335,11 +335,14 @@ def _minimum(x):
     return m
 
 
-@njit(cache=True)
-def _smc_update(tables, hp, n_trials, s, i, reward, s2, i2, terminal, u):
-    actions, weights, cum, q, scratch = tables.actions, tables.weights, tables.cum_weights, tables.values, tables.scratch
-    visits, fresh, tempering, state_visits = tables.visits, tables.recent_visits, tables.tempering, tables.state_visits
-    n = actions.shape[1]
+@njit(cache=True, inline="always")
+def _critic_step(tables, hp, n_trials, s, i, reward, s2, i2, terminal):
+    """The counts, the critic's update (Eq. 1) and this trial's temperature; returns ``(old value, tau)``.
+
+    The part of an SMC update shared by the 1-D (:func:`_smc_update`) and the d-dimensional
+    (:func:`_smc_update_nd`) tables.
+    """
+    q, visits = tables.values, tables.visits
     if hp.per_visit != 0.0:
         alpha = decayed(hp.alpha0, hp.alpha_decay, visits[s, i])
     else:
@@ -348,49 +351,84 @@ def _smc_update(tables, hp, n_trials, s, i, reward, s2, i2, terminal, u):
     if hp.per_visit != 0.0:
         visits[s, i] += 1.0
     if hp.resample_min_visits > 0.0:
-        fresh[s, i] += 1.0
+        tables.recent_visits[s, i] += 1.0
     if hp.ess_per_visit != 0.0:
-        state_visits[s] += 1.0
+        tables.state_visits[s] += 1.0
     tau = decayed(hp.tau0, hp.tau_decay, n_trials)
-    # critic (Eq. 1)
     old = q[s, i]
     q[s, i] = td_update(old, sarsa_target(reward, hp.gamma, q[s2, i2], terminal), alpha)
-    # actor: importance weights (Eq. 2)
-    w = weights[s]
-    tempered = hp.ess_tempering != 0.0
-    if tempered:
-        count = state_visits[s] if hp.ess_per_visit != 0.0 else n_trials
+    return old, tau
+
+
+@njit(cache=True, inline="always")
+def _tempered_or_literal_weights(tables, hp, n_trials, s, i, old, tau):
+    """The importance weights of ``s`` (Eq. 2) when tempered to a target N_eff or updated literally.
+
+    Returns ``(done, b)``: ``done`` False leaves the weights to the caller (Boltzmann weights, or
+    the 1-D tables' cell-measured ones); ``b`` is the tempering's inverse temperature (0 untempered).
+    """
+    q, w, scratch = tables.values, tables.weights[s], tables.scratch
+    n = w.shape[0]
+    if hp.ess_tempering != 0.0:
+        count = tables.state_visits[s] if hp.ess_per_visit != 0.0 else n_trials
         target = max(1.0, n * decayed(hp.ess_target, hp.ess_decay, count))
-        b = ess_tempered_weights(q[s], target, tempering[s], scratch[0], w)
-        tempering[s] = min(b, _GREEDY_B)  # finite (checkpoints hold finite numbers only)
-    elif hp.literal_weights != 0.0:
+        b = ess_tempered_weights(q[s], target, tables.tempering[s], scratch[0], w)
+        tables.tempering[s] = min(b, _GREEDY_B)  # finite (checkpoints hold finite numbers only)
+        return True, b
+    if hp.literal_weights != 0.0:
         dq = scratch[0]
         for j in range(n):
             dq[j] = 0.0
         dq[i] = q[s, i] - old
         importance_weight_update(w, dq, tau)
-    elif hp.cell_weights != 0.0:
-        cell_boltzmann_weights(actions[s], q[s], tau, hp.low, hp.high, w)
-    else:
-        boltzmann_weights(q[s], tau, w)
-    # resampling when N_eff / N < sigma (Eq. 3), and each sample has been updated often enough
-    resampled = effective_sample_size(w) / n < hp.sigma
-    if resampled and hp.resample_min_visits > 0.0:
+        return True, 0.0
+    return False, 0.0
+
+
+@njit(cache=True, inline="always")
+def _resampling_due(tables, hp, s):
+    """Resample ``s`` when N_eff / N < sigma (Eq. 3) and, with the gate, each sample was updated often enough."""
+    w, fresh = tables.weights[s], tables.recent_visits
+    n = w.shape[0]
+    due = effective_sample_size(w) / n < hp.sigma
+    if due and hp.resample_min_visits > 0.0:
         for j in range(n):
             if fresh[s, j] < hp.resample_min_visits and (hp.weighted_gate == 0.0 or w[j] > 0.0):
-                resampled = False
-                break
+                return False
+    return due
+
+
+@njit(cache=True, inline="always")
+def _reinitialisation_tau(q_s, b, tau, tempered):
+    """The re-initialisation's temperature: with tempering, this state's, in value units."""
+    if tempered:
+        spread = _maximum(q_s) - _minimum(q_s)
+        return spread / b if (b > 0.0 and b < _GREEDY_B and spread > 0.0) else 1.0
+    return tau
+
+
+@njit(cache=True)
+def _smc_update(tables, hp, n_trials, s, i, reward, s2, i2, terminal, u):
+    actions, weights, cum, q, scratch = tables.actions, tables.weights, tables.cum_weights, tables.values, tables.scratch
+    n = actions.shape[1]
+    old, tau = _critic_step(tables, hp, n_trials, s, i, reward, s2, i2, terminal)
+    w = weights[s]
+    done, b = _tempered_or_literal_weights(tables, hp, n_trials, s, i, old, tau)
+    if not done:
+        if hp.cell_weights != 0.0:
+            cell_boltzmann_weights(actions[s], q[s], tau, hp.low, hp.high, w)
+        else:
+            boltzmann_weights(q[s], tau, w)
+    resampled = _resampling_due(tables, hp, s)
     if resampled:
-        if tempered:  # the re-initialisation's temperature: this state's, in value units
-            spread = _maximum(q[s]) - _minimum(q[s])
-            tau = spread / b if (b > 0.0 and b < _GREEDY_B and spread > 0.0) else 1.0
+        tau = _reinitialisation_tau(q[s], b, tau, hp.ess_tempering != 0.0)
         smc_resample_state(
-            actions[s], q[s], w, visits[s], tau, u[0], u[2:], hp.parent_kernel != 0.0, hp.low, hp.high,
+            actions[s], q[s], w, tables.visits[s], tau, u[0], u[2:], hp.parent_kernel != 0.0, hp.low, hp.high,
             scratch, tables.parents, hp.min_width * (hp.high - hp.low), hp.interpolate_children != 0.0,
             hp.child_visits, hp.uniform_resampled_weights != 0.0, hp.keep_best != 0.0, hp.cell_weights != 0.0,
         )  # fmt: skip
         for j in range(n):
-            fresh[s, j] = 0.0
+            tables.recent_visits[s, j] = 0.0
         if hp.cell_weights != 0.0:
             cell_boltzmann_weights(actions[s], q[s], tau, hp.low, hp.high, w)
     cumulative_weights(w, cum[s])
@@ -403,62 +441,27 @@ def _smc_update(tables, hp, n_trials, s, i, reward, s2, i2, terminal, u):
 def _smc_update_nd(tables, hp, n_trials, s, i, reward, s2, i2, terminal, u):
     """:func:`_smc_update` for :class:`~smc_marl.protocols.SMCTablesND` (no cell weights, no interpolation)."""
     actions, weights, cum, q, scratch = tables.actions, tables.weights, tables.cum_weights, tables.values, tables.scratch
-    visits, fresh, tempering, state_visits = tables.visits, tables.recent_visits, tables.tempering, tables.state_visits
     n = actions.shape[1]
-    if hp.per_visit != 0.0:
-        alpha = decayed(hp.alpha0, hp.alpha_decay, visits[s, i])
-    else:
-        alpha = decayed(hp.alpha0, hp.alpha_decay, n_trials)
-    if hp.per_visit != 0.0:
-        visits[s, i] += 1.0
-    if hp.resample_min_visits > 0.0:
-        fresh[s, i] += 1.0
-    if hp.ess_per_visit != 0.0:
-        state_visits[s] += 1.0
-    tau = decayed(hp.tau0, hp.tau_decay, n_trials)
-    # critic (Eq. 1)
-    old = q[s, i]
-    q[s, i] = td_update(old, sarsa_target(reward, hp.gamma, q[s2, i2], terminal), alpha)
-    # actor: importance weights (Eq. 2)
+    old, tau = _critic_step(tables, hp, n_trials, s, i, reward, s2, i2, terminal)
     w = weights[s]
-    tempered = hp.ess_tempering != 0.0
-    if tempered:
-        count = state_visits[s] if hp.ess_per_visit != 0.0 else n_trials
-        target = max(1.0, n * decayed(hp.ess_target, hp.ess_decay, count))
-        b = ess_tempered_weights(q[s], target, tempering[s], scratch[0], w)
-        tempering[s] = min(b, _GREEDY_B)
-    elif hp.literal_weights != 0.0:
-        dq = scratch[0]
-        for j in range(n):
-            dq[j] = 0.0
-        dq[i] = q[s, i] - old
-        importance_weight_update(w, dq, tau)
-    else:
+    done, b = _tempered_or_literal_weights(tables, hp, n_trials, s, i, old, tau)
+    if not done:
         boltzmann_weights(q[s], tau, w)
-    # resampling when N_eff / N < sigma (Eq. 3), and each sample has been updated often enough
-    resampled = effective_sample_size(w) / n < hp.sigma
-    if resampled and hp.resample_min_visits > 0.0:
-        for j in range(n):
-            if fresh[s, j] < hp.resample_min_visits and (hp.weighted_gate == 0.0 or w[j] > 0.0):
-                resampled = False
-                break
+    resampled = _resampling_due(tables, hp, s)
     if resampled:
-        if tempered:
-            spread = _maximum(q[s]) - _minimum(q[s])
-            tau = spread / b if (b > 0.0 and b < _GREEDY_B and spread > 0.0) else 1.0
+        tau = _reinitialisation_tau(q[s], b, tau, hp.ess_tempering != 0.0)
         smc_resample_state_nd(
-            actions[s], q[s], w, visits[s], tau, u[0], u[2:], hp.parent_kernel != 0.0, tables.bounds, scratch,
+            actions[s], q[s], w, tables.visits[s], tau, u[0], u[2:], hp.parent_kernel != 0.0, tables.bounds, scratch,
             tables.parents, tables.move_scratch, tables.bandwidth, tables.order, hp.min_width, hp.child_visits,
             hp.uniform_resampled_weights != 0.0, hp.keep_best != 0.0, hp.gaussian_kernel != 0.0, hp.silverman != 0.0,
             hp.cube_kernel != 0.0,
         )  # fmt: skip
         for j in range(n):
-            fresh[s, j] = 0.0
+            tables.recent_visits[s, j] = 0.0
     cumulative_weights(w, cum[s])
     if resampled and (not terminal) and s2 == s:
         i2 = select_by_weight(cum[s], u[1])
     return i2
-
 
 @njit(cache=True)
 def _smc_action_nd(tables, hp, s, i):
