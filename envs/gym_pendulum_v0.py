@@ -14,6 +14,12 @@ uniforms, one more than an :class:`~envs.engine_protocol.EngineEnv` receives). I
   (200, the registered ``TimeLimit``); never terminated;
 * the observation ``(cos theta, sin theta, theta_dot)`` rounded to float32, as Gymnasium returns it.
 
+``engine_env(observation="angle")`` observes instead ``(atan2(sin, cos), theta_dot)`` of those
+float32 values (in ``[-pi, pi] x [-8, 8]``, :data:`ANGLE_OBSERVATION_SPACE`): the same information
+as two variables, so that a grid over it cuts the angle evenly (a grid over cos and sin leaves most
+of its cells unreachable and is coarsest near upright). Its Python path is Gymnasium's env with
+:func:`angle_observation` as an observation wrapper (:func:`angle_env`).
+
 With ``math.sin`` and NumPy's ``np.sin`` giving the same doubles (they do on the machines we test
 on; ``tests/test_gym_ports.py`` checks it first), the engine and ``train_gym`` give the same runs
 bit for bit.
@@ -29,9 +35,23 @@ from numba import njit
 from envs._checks import check_int, check_real
 from envs.engine_protocol import MultiEngineEnv
 
-__all__ = ["GYMNASIUM_ID", "make_params", "engine_env", "pendulum_reset", "pendulum_step", "pendulum_observe"]
+__all__ = [
+    "GYMNASIUM_ID",
+    "OBSERVATIONS",
+    "make_params",
+    "engine_env",
+    "angle_env",
+    "angle_observation",
+    "angle_observation_space",
+    "pendulum_reset",
+    "pendulum_step",
+    "pendulum_observe",
+    "pendulum_observe_angle",
+]
 
 GYMNASIUM_ID = "Pendulum-v1"
+#: The observations :func:`engine_env` offers.
+OBSERVATIONS = ("gymnasium", "angle")
 
 P_G, P_M, P_L, P_DT, P_MAX_SPEED, P_MAX_TORQUE, P_MAX_STEPS = range(7)
 S_THETA, S_THETA_DOT, S_T = range(3)
@@ -88,28 +108,76 @@ def pendulum_observe(state, params, k, obs):
     obs[2] = np.float32(s[S_THETA_DOT])
 
 
+@njit(cache=True)
+def pendulum_observe_angle(state, params, k, obs):
+    """``(atan2(sin theta, cos theta), theta_dot)`` of Gymnasium's float32 observation (``observation="angle"``)."""
+    s = state[0]
+    obs[0] = math.atan2(np.float32(math.sin(s[S_THETA])), np.float32(math.cos(s[S_THETA])))
+    obs[1] = np.float32(s[S_THETA_DOT])
+
+
+def angle_observation(obs):
+    """Gymnasium's observation ``(cos, sin, theta_dot)`` as ``(atan2(sin, cos), theta_dot)``, float64.
+
+    Parameters
+    ----------
+    obs : array_like, shape (3,)
+
+    Returns
+    -------
+    ndarray of float64, shape (2,)
+    """
+    o = np.asarray(obs)
+    if o.shape != (3,):
+        raise ValueError(f"a Pendulum-v1 observation has shape (3,), got {o.shape}")
+    return np.array([math.atan2(float(o[1]), float(o[0])), float(o[2])])
+
+
+def angle_observation_space():
+    """``Box([-pi, -8], [pi, 8])``: the space of :func:`angle_observation`."""
+    import gymnasium
+
+    return gymnasium.spaces.Box(np.array([-math.pi, -8.0]), np.array([math.pi, 8.0]), dtype=np.float64)
+
+
+def angle_env(**kwargs):
+    """``gymnasium.make("Pendulum-v1", **kwargs)`` observing :func:`angle_observation`: the Python path of
+    ``engine_env(observation="angle")``."""
+    import gymnasium
+
+    env = gymnasium.make(GYMNASIUM_ID, **kwargs)
+    return gymnasium.wrappers.TransformObservation(env, angle_observation, angle_observation_space())
+
+
 def _make_state():
     return (np.zeros(STATE_SIZE),)
 
 
-def engine_env(**params):
-    """``Pendulum-v1`` for :func:`smc_marl.engine.run`, with the keywords of :func:`make_params`."""
+def engine_env(observation="gymnasium", **params):
+    """``Pendulum-v1`` for :func:`smc_marl.engine.run`, with the keywords of :func:`make_params`.
+
+    ``observation``: ``"gymnasium"`` (Gymnasium's ``(cos, sin, theta_dot)``) or ``"angle"``
+    (``(atan2(sin, cos), theta_dot)``, see the module docs).
+    """
     import gymnasium
 
+    if observation not in OBSERVATIONS:
+        raise ValueError(f"observation must be one of {OBSERVATIONS}, got {observation!r}")
     p = make_params(**params)
     spaces = gymnasium.make(GYMNASIUM_ID).unwrapped
+    angle = observation == "angle"
     return MultiEngineEnv(
         reset=pendulum_reset,
         step=pendulum_step,
-        observe=pendulum_observe,
+        observe=pendulum_observe_angle if angle else pendulum_observe,
         make_state=_make_state,
         params=p,
         aux=np.zeros(1),
         n_agents=1,
-        obs_dim=3,
+        obs_dim=2 if angle else 3,
         n_reset_uniforms=2,
         agent_names=("pendulum",),
-        name="Pendulum-v1 (engine)",
-        observation_spaces=(spaces.observation_space,),
+        name="Pendulum-v1 (engine, angle observation)" if angle else "Pendulum-v1 (engine)",
+        observation_spaces=(angle_observation_space() if angle else spaces.observation_space,),
         action_spaces=(spaces.action_space,),
     )

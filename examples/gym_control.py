@@ -91,18 +91,19 @@ class RandomAgent:
         pass
 
 
-def make_agent(name, observation_space, action_space, seed, n_intervals):
-    """One agent of :data:`AGENTS` with the library's defaults on an ``n_intervals`` grid."""
+def make_agent(name, observation_space, action_space, seed, n_intervals, **overrides):
+    """One agent of :data:`AGENTS` with the library's defaults on an ``n_intervals`` grid, ``overrides`` on top."""
     import smc_marl
 
+    kw = dict(n_intervals=n_intervals, seed=seed, **overrides)
     if name == "smc":
-        return smc_marl.SMCLearner(observation_space, action_space, n_intervals=n_intervals, seed=seed)
+        return smc_marl.SMCLearner(observation_space, action_space, **kw)
     if name == "smc_paper":
-        return smc_marl.SMCLearner.paper(observation_space, action_space, n_intervals=n_intervals, seed=seed)
+        return smc_marl.SMCLearner.paper(observation_space, action_space, **kw)
     if name == "sarsa":
-        return smc_marl.DiscreteSarsa(observation_space, action_space, n_intervals=n_intervals, seed=seed)
+        return smc_marl.DiscreteSarsa(observation_space, action_space, **kw)
     if name == "cql":
-        return smc_marl.ContinuousQLearning(observation_space, action_space, n_intervals=n_intervals, seed=seed)
+        return smc_marl.ContinuousQLearning(observation_space, action_space, **kw)
     if name == "random":
         return RandomAgent(action_space, seed=seed)
     raise ValueError(f"unknown agent {name!r}; choose from {', '.join(AGENTS)}")

@@ -59,8 +59,10 @@ DOCUMENTED = {
         dict(env="swing_up", episodes=1000, seeds=5, agents="adaptive", split_point="mean", out="docs/continuous_critic"),
     ),
     "gym_engine": (
-        "--env Pendulum-v1 --episodes 20000 --seeds 10 --out docs/real_envs",
-        dict(env="Pendulum-v1", episodes=20000, seeds=10, out="docs/real_envs"),
+        "--env Pendulum-v1 --observation angle --n-intervals 20 --step-size visit --smc-samples 10,20,40 "
+        "--greedy-episodes 100 --episodes 20000 --seeds 10 --out docs/real_envs",
+        dict(env="Pendulum-v1", observation="angle", n_intervals=20, step_size="visit", smc_samples="10,20,40",
+             greedy_episodes=100, episodes=20000, seeds=10, out="docs/real_envs"),
     ),
     "gym_control": (
         "--env MountainCarContinuous-v0 --episodes 100 --seeds 10 --agents smc,cql --reward-scale 0.1 --quiet",

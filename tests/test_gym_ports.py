@@ -23,9 +23,15 @@ def _cos(x):
     return math.cos(x)
 
 
+@njit
+def _atan2(y, x):
+    return math.atan2(y, x)
+
+
 def _libm_is_numpys():
     x = np.random.default_rng(0).uniform(-20.0, 20.0, 5000)
-    return all(np.sin(v) == _sin(v) and np.cos(v) == _cos(v) for v in x)
+    same = all(np.sin(v) == _sin(v) and np.cos(v) == _cos(v) for v in x)
+    return same and all(math.atan2(math.sin(v), math.cos(v)) == _atan2(math.sin(v), math.cos(v)) for v in x)
 
 
 same_bits = pytest.mark.skipif(not _libm_is_numpys(), reason="numba's sin/cos differ from NumPy's on this machine")
@@ -119,6 +125,33 @@ def test_engine_equals_train_gym(module, make):
     for x, y in zip(a_py.tables, a_eng.tables):
         np.testing.assert_array_equal(x, y)
     assert a_py.rng.bit_generator.state == a_eng.rng.bit_generator.state
+
+
+@same_bits
+def test_angle_observation_engine_equals_train_gym():
+    # observation="angle" against Gymnasium's env with angle_observation as its observation wrapper
+    g = gym_pendulum_v0.angle_env()
+    env = gym_pendulum_v0.engine_env(observation="angle")
+    assert env.observation_spaces[0] == g.observation_space
+    make = lambda: SMCLearner(g.observation_space, g.action_space, n_samples=5, n_intervals=8, seed=5)  # noqa: E731
+    a_py, a_eng = make(), make()
+    py = train_gym(g, a_py, 10, seed=2)
+    ret, lengths = run(a_eng, env, 10, seed=2)
+    np.testing.assert_array_equal(ret, py.returns[next(iter(py.returns))])
+    np.testing.assert_array_equal(lengths, py.lengths)
+    for x, y in zip(a_py.tables, a_eng.tables):
+        np.testing.assert_array_equal(x, y)
+
+
+def test_angle_observation_is_the_angle():
+    for theta in np.linspace(-3.1, 3.1, 13):
+        o = np.array([np.cos(theta), np.sin(theta), 0.5], dtype=np.float32)
+        a = gym_pendulum_v0.angle_observation(o)
+        assert a.shape == (2,) and a[0] == pytest.approx(theta, abs=1e-6) and a[1] == 0.5
+    with pytest.raises(ValueError, match="shape"):
+        gym_pendulum_v0.angle_observation(np.zeros(2))
+    with pytest.raises(ValueError, match="observation must be one of"):
+        gym_pendulum_v0.engine_env(observation="radians")
 
 
 def test_bad_params():
