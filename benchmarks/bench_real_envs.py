@@ -1,4 +1,4 @@
-"""Decisions per second through the Python path on real envs: Pendulum-v1, MountainCarContinuous-v0, simple_spread.
+"""Decisions per second on real envs: Pendulum-v1, MountainCarContinuous-v0, simple_spread (Python path and engine).
 
 For each env and agent (``SMCLearner`` defaults, ``SMCLearner.paper``, ``DiscreteSarsa``,
 ``ContinuousQLearning`` and uniform random actions, the last showing the env's own cost) a fresh
@@ -6,7 +6,9 @@ agent learns for a fixed budget of episodes through ``smc_marl.train_gym`` (the 
 ``smc_marl.train`` (``simple_spread_v4``, three independent agents behind
 ``smc_marl.adapters.ParallelAdapter`` with the nearest-landmark features and a heading action). A
 *decision* is one agent's action (one ``act`` and one ``learn``): one per ``env.step`` in the
-Gymnasium envs, three per ``env.step`` in simple_spread.
+Gymnasium envs, three per ``env.step`` in simple_spread. ``simple_spread (engine)`` runs the same agents, features
+and action on the compiled engine (:func:`smc_marl.engine.run_multi` on ``envs/mpe_spread_v0.py``,
+the port that gives ``smc_marl.train``'s runs bit for bit), with a larger budget.
 
 Each figure is the median (min-max) over ``--repeats`` timed runs after one warm-up run that
 compiles; wall-clock rates (``time.perf_counter``) beside CPU-time rates (``time.process_time``):
@@ -74,6 +76,18 @@ def spread_run(name, episodes):
     return 3 * int(h.lengths.sum()), time.perf_counter() - w, time.process_time() - c
 
 
+def spread_engine_run(name, episodes):
+    """The same agents, features and heading action on the engine's port (``envs/mpe_spread_v0.py``)."""
+    from envs import mpe_spread_v0
+    from smc_marl.engine import run_multi
+
+    env = mpe_spread_v0.engine_env(N=3, max_cycles=25, features=("velocity", "nearest_landmark"))
+    agents = {a: make(name, env.observation_spaces[k], env.action_spaces[k], k, 6) for k, a in enumerate(env.agent_names)}
+    w, c = time.perf_counter(), time.process_time()
+    h = run_multi(agents, env, episodes, seed=0)
+    return 3 * int(h.lengths.sum()), time.perf_counter() - w, time.process_time() - c
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--repeats", type=int, default=3, help="timed runs per figure (median reported)")
@@ -81,13 +95,18 @@ def main(argv=None):
     a = p.parse_args(argv)
     repeats = 1 if a.quick else a.repeats
     budgets = {"Pendulum-v1": 5 if a.quick else 30, "MountainCarContinuous-v0": 2 if a.quick else 6,
-               "simple_spread_v4": 4 if a.quick else 20}
+               "simple_spread_v4": 4 if a.quick else 20, "simple_spread (engine)": 20 if a.quick else 2000}
     print(f"{os.cpu_count()} cores; load average {os.getloadavg()[0]:.2f}; python {platform.python_version()}; "
           f"median (min-max) of {repeats} runs after a warm-up")
     print(f"{'env':26s} {'agent':20s} {'decisions':>9s} {'dec/s wall':>22s} {'dec/cpu-s':>10s} {'cpu%':>5s}")
     for env_id, episodes in budgets.items():
         for name in AGENTS:
+            if env_id == "simple_spread (engine)" and name == "random":
+                continue  # the engine runs the library's agents only
+
             def once():
+                if env_id == "simple_spread (engine)":
+                    return spread_engine_run(name, episodes)
                 if env_id == "simple_spread_v4":
                     return spread_run(name, episodes)
                 return gym_run(env_id, name, episodes)
