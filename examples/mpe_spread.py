@@ -18,8 +18,16 @@ cycle reported as termination; with ``terminate_on_success=False``, as here, epi
 - ``{prefix}_returns.npz``: the team returns (seeds, episodes) per learner;
 - ``{prefix}_learning_curves.png``: IQM learning curves with 95% bootstrap bands.
 
+With ``--engine`` the learners (``smc``, ``smc_paper``, ``cql``) run through the compiled engine
+(:func:`smc_marl.engine.run_multi`) on ``envs/mpe_spread_v0.py``, the port of simple_spread that
+gives the Python path's runs bit for bit (``tests/test_mpe_spread_port.py``), about 200 times
+faster, on ``--jobs`` worker processes; ``random`` and ``toward`` are not the library's compiled
+agents and still run through the Python path, for ``--python-episodes`` episodes (default
+``--episodes``).
+
     python examples/mpe_spread.py --seeds 5 --episodes 300 --last 50 --out docs/real_envs
     python examples/mpe_spread.py --learners toward,random --seeds 5 --episodes 50 --last 50 --out docs/real_envs --prefix spread_reference
+    python examples/mpe_spread.py --engine --jobs 2 --learners smc,smc_paper,cql,random --seeds 5 --episodes 3000 --python-episodes 500 --last 200 --out docs/real_envs --prefix spread_engine
 """
 
 from __future__ import annotations
@@ -62,6 +70,12 @@ class Args:
     """output file prefix"""
     quiet: bool = False
     """no progress lines"""
+    engine: bool = False
+    """run smc, smc_paper and cql through the compiled engine (envs/mpe_spread_v0.py; the same runs)"""
+    jobs: int = 1
+    """worker processes (one per run; at most the machine's cores)"""
+    python_episodes: int = 0
+    """with --engine: training episodes of the Python-path learners (random, toward); 0: --episodes"""
 
 
 def parse_args(argv=None) -> Args:
@@ -70,6 +84,8 @@ def parse_args(argv=None) -> Args:
 
 
 LEARNERS = ("smc", "smc_paper", "cql", "random", "toward")
+#: the learners the engine runs (the library's compiled agents)
+ENGINE_LEARNERS = ("smc", "smc_paper", "cql")
 LABELS = {"smc": "SMCLearner (defaults)", "smc_paper": "SMCLearner.paper", "cql": "ContinuousQLearning",
           "random": "random headings", "toward": "towards the nearest landmark (fixed)"}
 
@@ -91,17 +107,40 @@ def make_env(args):
     from smc_marl.adapters import HeadingAction, ParallelAdapter, spread_features
 
     raw = simple_spread_v4.parallel_env(N=3, continuous_actions=True, max_cycles=args.max_cycles)
-    names = tuple(n.strip() for n in args.features.split(",") if n.strip())
-    return ParallelAdapter(raw, features=spread_features(raw, names), action_map=HeadingAction())
+    return ParallelAdapter(raw, features=spread_features(raw, feature_names(args)), action_map=HeadingAction())
 
 
-def make_learner(name, env, agent, seed, n_intervals):
+def feature_names(args):
+    """``--features`` as a tuple of names."""
+    return tuple(n.strip() for n in args.features.split(",") if n.strip())
+
+
+def make_engine_env(args):
+    """The engine's port of the same env (``envs/mpe_spread_v0.py``: the same features and heading action)."""
+    from envs import mpe_spread_v0
+
+    return mpe_spread_v0.engine_env(N=3, max_cycles=args.max_cycles, features=feature_names(args))
+
+
+def on_engine(args, name):
+    """Whether learner ``name`` runs through the engine."""
+    return args.engine and name in ENGINE_LEARNERS
+
+
+def episodes_of(args, name):
+    """Training episodes of learner ``name`` (``--python-episodes`` for the Python-path ones under ``--engine``)."""
+    if args.engine and not on_engine(args, name) and args.python_episodes > 0:
+        return args.python_episodes
+    return args.episodes
+
+
+def make_learner(name, obs, act, seed, n_intervals):
+    """One agent of :data:`LEARNERS` for the spaces ``obs``, ``act``."""
     import smc_marl
 
     sys.path.insert(0, os.path.abspath(os.path.dirname(__file__)))
     from gym_control import RandomAgent
 
-    obs, act = env.observation_space(agent), env.action_space(agent)
     if name == "smc":
         return smc_marl.SMCLearner(obs, act, n_intervals=n_intervals, seed=seed)
     if name == "smc_paper":
@@ -119,16 +158,35 @@ def run_one(args, name, index):
     """One run: (team returns per episode, greedy team return, seconds, decisions)."""
     from smc_marl import evaluate, train
 
-    env = make_env(args)
-    agents = {a: make_learner(name, env, a, 10 * (args.seed + index) + k, args.n_intervals)
-              for k, a in enumerate(env.possible_agents)}
-    t0 = time.perf_counter()
-    h = train(env, agents, args.episodes, seed=1000 + args.seed + index)
-    seconds = time.perf_counter() - t0
-    team = np.mean([h.returns[a] for a in env.possible_agents], axis=0)
-    g = evaluate(make_env(args), agents, args.eval_episodes, seed=5000 + args.seed + index)
-    g_team = float(np.mean([g.returns[a] for a in env.possible_agents]))
-    return team, g_team, seconds, int(h.lengths.sum()) * len(env.possible_agents)
+    episodes = episodes_of(args, name)
+    if on_engine(args, name):
+        from smc_marl.engine import run_multi
+
+        env = make_engine_env(args)
+        names = list(env.agent_names)
+        agents = {a: make_learner(name, env.observation_spaces[k], env.action_spaces[k], 10 * (args.seed + index) + k,
+                                  args.n_intervals) for k, a in enumerate(names)}
+        t0 = time.perf_counter()
+        h = run_multi(agents, env, episodes, seed=1000 + args.seed + index)
+        seconds = time.perf_counter() - t0
+        g = run_multi(agents, env, args.eval_episodes, seed=5000 + args.seed + index, learn=False)
+    else:
+        env = make_env(args)
+        names = list(env.possible_agents)
+        agents = {a: make_learner(name, env.observation_space(a), env.action_space(a), 10 * (args.seed + index) + k,
+                                  args.n_intervals) for k, a in enumerate(names)}
+        t0 = time.perf_counter()
+        h = train(env, agents, episodes, seed=1000 + args.seed + index)
+        seconds = time.perf_counter() - t0
+        g = evaluate(make_env(args), agents, args.eval_episodes, seed=5000 + args.seed + index)
+    team = np.mean([h.returns[a] for a in names], axis=0)
+    g_team = float(np.mean([g.returns[a] for a in names]))
+    return team, g_team, seconds, int(h.lengths.sum()) * len(names)
+
+
+def _job(job):
+    """``run_one`` for a worker process: ``job = (args, name, index)``."""
+    return run_one(*job)
 
 
 def ci_text(values):
@@ -144,16 +202,30 @@ def main(argv=None):
     for n in names:
         if n not in LEARNERS:
             raise SystemExit(f"unknown learner {n!r}; choose from {', '.join(LEARNERS)}")
-    if args.last > args.episodes:
-        raise SystemExit(f"--last ({args.last}) must not exceed --episodes ({args.episodes})")
+    for n in names:
+        if args.last > episodes_of(args, n):
+            raise SystemExit(f"--last ({args.last}) must not exceed the training episodes of {n} ({episodes_of(args, n)})")
+    if args.jobs < 1 or args.python_episodes < 0:
+        raise SystemExit("--jobs must be >= 1 and --python-episodes >= 0")
     os.makedirs(args.out, exist_ok=True)
+    jobs = [(args, name, i) for name in names for i in range(args.seeds)]
+    wall = time.perf_counter()
+    if args.jobs > 1:
+        from concurrent.futures import ProcessPoolExecutor
+
+        with ProcessPoolExecutor(min(args.jobs, len(jobs))) as pool:
+            results = dict(zip([(n, i) for _, n, i in jobs], pool.map(_job, jobs)))
+    else:
+        results = {(n, i): run_one(args, n, i) for _, n, i in jobs}
+    wall = time.perf_counter() - wall
     rows, curves = [], {}
     for name in names:
         runs = []
         for i in range(args.seeds):
-            team, g, sec, decisions = run_one(args, name, i)
+            team, g, sec, decisions = results[(name, i)]
             runs.append(team)
-            rows.append(dict(learner=name, seed=args.seed + i, first=team[: args.last].mean(),
+            rows.append(dict(learner=name, path="engine" if on_engine(args, name) else "python", episodes=team.size,
+                             seed=args.seed + i, first=team[: args.last].mean(),
                              last=team[-args.last:].mean(), greedy=g, seconds=sec, decisions_per_s=decisions / sec))
             if not args.quiet:
                 print(f"spread {name} seed {i}: last {args.last} {team[-args.last:].mean():.2f}, greedy {g:.2f}, "
@@ -167,15 +239,17 @@ def main(argv=None):
     lines = [
         f"simple_spread_v4 (N=3, max_cycles={args.max_cycles}): {args.seeds} seeds x {args.episodes} episodes, "
         f"features {args.features}, {args.n_intervals} intervals per variable, heading action; team return "
-        "(mean of the 3 agents' returns), mean over seeds [95% bootstrap CI]",
+        "(mean of the 3 agents' returns), mean over seeds [95% bootstrap CI]"
+        + (f"; smc, smc_paper and cql on the engine; {wall:.0f} s wall with {args.jobs} workers" if args.engine else ""),
         "",
-        f"| learner | first {args.last} episodes | last {args.last} episodes | greedy ({args.eval_episodes} episodes) |",
-        "|---|---|---|---|",
+        f"| learner | path, episodes | first {args.last} episodes | last {args.last} episodes | "
+        f"greedy ({args.eval_episodes} episodes) |",
+        "|---|---|---|---|---|",
     ]
     for name in names:
         sel = [r for r in rows if r["learner"] == name]
-        lines.append(f"| {LABELS[name]} | {ci_text([r['first'] for r in sel])} | {ci_text([r['last'] for r in sel])} | "
-                     f"{ci_text([r['greedy'] for r in sel])} |")
+        lines.append(f"| {LABELS[name]} | {sel[0]['path']}, {sel[0]['episodes']} | {ci_text([r['first'] for r in sel])} | "
+                     f"{ci_text([r['last'] for r in sel])} | {ci_text([r['greedy'] for r in sel])} |")
     table = "\n".join(lines) + "\n"
     with open(os.path.join(args.out, f"{args.prefix}_table.md"), "w") as f:
         f.write(table)
