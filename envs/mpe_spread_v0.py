@@ -141,7 +141,11 @@ def logaddexp0(z):
 
 @njit(cache=True)
 def heading_force(theta, magnitude, sensitivity):
-    """mpe2's force of the heading ``theta`` through ``HeadingAction``'s float32 5-D action."""
+    """mpe2's force of the heading ``theta`` through ``HeadingAction``'s float32 5-D action.
+
+    Equals ``smc_marl.adapters.HeadingAction(magnitude)`` followed by mpe2's ``_set_action``
+    (``tests/test_mpe_spread_port.py`` compares the worlds step by step).
+    """
     ux = magnitude * math.cos(theta)
     uy = magnitude * math.sin(theta)
     a1 = np.float64(np.float32(max(-ux, 0.0)))

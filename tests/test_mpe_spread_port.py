@@ -43,9 +43,9 @@ def _libm_is_numpys():
 same_bits = pytest.mark.skipif(not _libm_is_numpys(), reason="numba's libm differs from NumPy's on this machine")
 
 
-def _python_env(n=3, max_cycles=25, features=("nearest_landmark",), **kw):
+def _python_env(n=3, max_cycles=25, features=("nearest_landmark",), magnitude=1.0, **kw):
     raw = simple_spread_v4.parallel_env(N=n, continuous_actions=True, max_cycles=max_cycles, **kw)
-    return ParallelAdapter(raw, features=spread_features(raw, features), action_map=HeadingAction())
+    return ParallelAdapter(raw, features=spread_features(raw, features), action_map=HeadingAction(magnitude))
 
 
 def _headings(t, state, rng, n):
@@ -59,12 +59,14 @@ def _headings(t, state, rng, n):
 
 
 @same_bits
-@pytest.mark.parametrize("n, local_ratio, terminate", [(3, 0.5, False), (4, 0.3, False), (2, 0.5, True)])
-def test_headings_give_mpe2s_world_rewards_and_observations(n, local_ratio, terminate):
+@pytest.mark.parametrize("n, local_ratio, terminate, magnitude", [
+    (3, 0.5, False, 1.0), (4, 0.3, False, 0.6), (2, 0.5, True, 1.0),
+])
+def test_headings_give_mpe2s_world_rewards_and_observations(n, local_ratio, terminate, magnitude):
     max_cycles = 40
-    env = _python_env(n, max_cycles, ALL, local_ratio=local_ratio, terminate_on_success=terminate)
+    env = _python_env(n, max_cycles, ALL, magnitude, local_ratio=local_ratio, terminate_on_success=terminate)
     port = mpe_spread_v0.engine_env(N=n, local_ratio=local_ratio, max_cycles=max_cycles, features=ALL,
-                                    terminate_on_success=terminate)
+                                    terminate_on_success=terminate, magnitude=magnitude)
     names = env.possible_agents
     assert tuple(names) == port.agent_names
     for k, a in enumerate(names):
