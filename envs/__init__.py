@@ -15,6 +15,9 @@
 - :mod:`envs.gym_pendulum_v0`, :mod:`envs.gym_mountain_car_v0`: Gymnasium's ``Pendulum-v1`` and
   ``MountainCarContinuous-v0`` for the compiled engine (``engine_env()`` only; their Python path is
   Gymnasium's own env through ``smc_marl.train_gym``), bit-identical to Gymnasium's.
+- :mod:`envs.mpe_spread_v0`: mpe2's ``simple_spread`` for the compiled engine (``engine_env()``
+  only; its Python path is mpe2's env behind ``smc_marl.adapters.ParallelAdapter`` with a heading
+  action), bit-identical to it.
 
 Importing this package registers the Gymnasium envs; it compiles nothing and does not import
 matplotlib (rendering imports it when first used).
