@@ -20,6 +20,7 @@ is made from the cache::
 
     python examples/ablation.py --jobs 2 --domains boat,minigolf,narrow-x0.01,narrow-x1,narrow-x100,two_peaks-x1 --out docs/ablation/main
     python examples/ablation.py --jobs 2 --domains pendulum-0.1s,pendulum-0.02s --configs 0,8,9,10,11,12,13,18,19,20,22,23,24 --out docs/ablation/pendulum
+    python examples/ablation.py --jobs 2 --followup --out docs/ablation/followup
 
 Writes ``{out}/ablation.md`` (final performance per domain: mean of the last 10% of the trials over
 seeds with a 95% bootstrap CI, and for the boat also the mean over seeds of each run's best block
@@ -110,9 +111,26 @@ def _baseline_configs():
     return out
 
 
-def configs():
-    """``[(label, agent class, keyword arguments)]`` of the ablation."""
-    return _smc_configs() + _baseline_configs()
+def configs(followup=False):
+    """``[(label, agent class, keyword arguments)]`` of the ablation, or (``followup``) of its follow-up.
+
+    The follow-up measures on every domain the setting that reached -200 on Gymnasium's
+    Pendulum-v1 (``docs/real_envs.md``): 20 particles and resampling only after 100 updates of every
+    particle, each alone and together on top of the defaults, against the defaults and the best
+    baseline there (continuous Q-learning with per-visit steps).
+    """
+    if not followup:
+        return _smc_configs() + _baseline_configs()
+    from smc_marl.agents.smc import DEFAULTS
+
+    return [
+        ("SMC 10 defaults", "SMCLearner", dict(DEFAULTS, n_samples=10)),
+        ("defaults + resampling after 100 visits", "SMCLearner", dict(DEFAULTS, n_samples=10, resample_min_visits=100)),
+        ("SMC 20 defaults", "SMCLearner", dict(DEFAULTS, n_samples=20)),
+        ("SMC 20 defaults + resampling after 100 visits", "SMCLearner",
+         dict(DEFAULTS, n_samples=20, resample_min_visits=100)),
+        ("Continuous QL 40 (visit)", "ContinuousQLearning", {"n_actions": 40, "step_size": "visit"}),
+    ]
 
 
 def _agent_name(env):
@@ -162,6 +180,8 @@ class Args:
     """comma-separated names of DOMAINS"""
     configs: str = ""
     """comma-separated indices into configs() (empty: all)"""
+    followup: bool = False
+    """run the follow-up configurations (configs(followup=True)) instead of the ablation's"""
     boat_trials: int | None = None
     """trials per boat run (None: the domain's 50000)"""
     trials_factor: float = 1.0
@@ -197,7 +217,7 @@ def main(argv=None):
     for d in domains:
         if d not in DOMAINS:
             raise SystemExit(f"ablation: unknown domain {d!r}; choose from {', '.join(DOMAINS)}")
-    all_configs = configs()
+    all_configs = configs(args.followup)
     if args.configs:
         try:
             picked = [all_configs[int(i)] for i in args.configs.split(",")]
