@@ -21,10 +21,10 @@ the engine returns only returns and lengths, so the wrapper writes each finished
 into a tail of its own parameter array; the dynamics, and therefore the runs, are unchanged.
 
     python examples/compare_pendulum.py --jobs 2                 # 20 seeds x 20000 trials, ~8 minutes
-    python examples/compare_pendulum.py --jobs 2 --configs 0,1,2,3 --cache /tmp/pend   # or in parts,
-    python examples/compare_pendulum.py --jobs 2 --configs 4,5 --cache /tmp/pend       # then the
-    python examples/compare_pendulum.py --jobs 2 --configs 6,7 --cache /tmp/pend       # outputs from
-    python examples/compare_pendulum.py --cache /tmp/pend                               # the cache
+    python examples/compare_pendulum.py --jobs 2 --configs 0,1,2,3 --cache /tmp/pend --out /tmp/pend  # or in parts,
+    python examples/compare_pendulum.py --jobs 2 --configs 4,5 --cache /tmp/pend --out /tmp/pend      # then the
+    python examples/compare_pendulum.py --jobs 2 --configs 6,7 --cache /tmp/pend --out /tmp/pend      # outputs from
+    python examples/compare_pendulum.py --cache /tmp/pend                                             # the cache
     python examples/compare_pendulum.py --jobs 2 --hold-steps 1 --trials 5000 --prefix pendulum_hold1
 """
 
