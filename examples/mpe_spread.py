@@ -190,10 +190,11 @@ def _job(job):
 
 
 def ci_text(values):
-    from smc_marl.analysis import bootstrap_ci
+    """The mean and 95% bootstrap CI as text (``gym_control.ci_text``)."""
+    sys.path.insert(0, os.path.abspath(os.path.dirname(__file__)))
+    from gym_control import ci_text as text
 
-    m, lo, hi = bootstrap_ci(np.asarray(values, dtype=np.float64))
-    return f"{float(m):.1f} [{float(lo):.1f}, {float(hi):.1f}]"
+    return text(values)
 
 
 def main(argv=None):

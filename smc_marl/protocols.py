@@ -284,40 +284,18 @@ class SMCHyperparameters(NamedTuple):
     cell_weights: float
 
 
-class SMCHyperparametersND(NamedTuple):
-    """The hyperparameters of :class:`SMCTablesND`'s agent: those of :class:`SMCHyperparameters`
-    (``low`` and ``high`` are those of the first dimension; the bounds are in the tables) and the
-    kernel switches."""
-
-    alpha0: float
-    alpha_decay: float
-    gamma: float
-    tau0: float
-    tau_decay: float
-    sigma: float
-    literal_weights: float
-    parent_kernel: float
-    low: float
-    high: float
-    per_visit: float
-    child_visits: float
-    ess_tempering: float
-    ess_target: float
-    ess_decay: float
-    resample_min_visits: float
-    uniform_resampled_weights: float
-    min_width: float
-    interpolate_children: float
-    weighted_gate: float
-    keep_best: float
-    ess_per_visit: float
-    cell_weights: float
-    #: ``action_kernel="gaussian"``
-    gaussian_kernel: float
-    #: ``bandwidth="silverman"`` (else Scott's rule)
-    silverman: float
-    #: ``action_kernel="cube"``
-    cube_kernel: float
+#: The hyperparameters of :class:`SMCTablesND`'s agent: the fields of :class:`SMCHyperparameters`
+#: (``low`` and ``high`` those of the first dimension; the bounds are in the tables) followed by the
+#: kernel switches ``gaussian_kernel`` (``action_kernel="gaussian"``), ``silverman``
+#: (``bandwidth="silverman"``, else Scott's rule) and ``cube_kernel`` (``action_kernel="cube"``).
+SMCHyperparametersND = NamedTuple(
+    "SMCHyperparametersND",
+    [(name, float) for name in SMCHyperparameters._fields]
+    + [("gaussian_kernel", float), ("silverman", float), ("cube_kernel", float)],
+)
+SMCHyperparametersND.__doc__ = (
+    ":class:`SMCHyperparameters`' fields and the kernel switches ``gaussian_kernel``, ``silverman``, ``cube_kernel``."
+)
 
 
 class SarsaHyperparameters(NamedTuple):

@@ -782,6 +782,17 @@ class SMCLearner(TabularAgent):
         #: the hyperparameters record (:class:`~smc_marl.protocols.SMCHyperparameters`)
         self.hyperparameters = record(
             SMCHyperparameters,
+            **self._hyperparameter_fields(),
+            low=self.low,
+            high=self.high,
+            interpolate_children=self.child_value == "interpolate",
+            cell_weights=self.weight_measure == "cells",
+        )
+
+    def _hyperparameter_fields(self):
+        """The fields of :class:`SMCHyperparameters` that the 1-D and the d-dimensional agent set alike
+        (all but the bounds, ``interpolate_children`` and ``cell_weights``)."""
+        return dict(
             alpha0=self.alpha0,
             alpha_decay=self.alpha_decay,
             gamma=self.gamma,
@@ -790,8 +801,6 @@ class SMCLearner(TabularAgent):
             sigma=self.sigma,
             literal_weights=self.weight_update == "literal",
             parent_kernel=self.move_kernel == "parent",
-            low=self.low,
-            high=self.high,
             per_visit=self.step_size == "visit",
             child_visits=self.child_visits,
             ess_tempering=self.temperature == "ess",
@@ -800,11 +809,9 @@ class SMCLearner(TabularAgent):
             resample_min_visits=self.resample_min_visits,
             uniform_resampled_weights=self.resampled_weights == "uniform",
             min_width=self.min_width,
-            interpolate_children=self.child_value == "interpolate",
             weighted_gate=self.resample_gate == "weighted",
             keep_best=self.keep_best,
             ess_per_visit=self.ess_schedule == "visit",
-            cell_weights=self.weight_measure == "cells",
         )
 
     def _init_vector_path(self):
@@ -845,18 +852,15 @@ class SMCLearner(TabularAgent):
         self.constant_tables = ("bounds",)
         self.hyperparameters = record(
             SMCHyperparametersND,
-            alpha0=self.alpha0, alpha_decay=self.alpha_decay, gamma=self.gamma, tau0=self.tau0,
-            tau_decay=self.tau_decay, sigma=self.sigma, literal_weights=self.weight_update == "literal",
-            parent_kernel=self.move_kernel == "parent", low=low[0], high=high[0],
-            per_visit=self.step_size == "visit", child_visits=self.child_visits,
-            ess_tempering=self.temperature == "ess", ess_target=self.ess_target, ess_decay=self.ess_decay,
-            resample_min_visits=self.resample_min_visits,
-            uniform_resampled_weights=self.resampled_weights == "uniform", min_width=self.min_width,
-            interpolate_children=False, weighted_gate=self.resample_gate == "weighted", keep_best=self.keep_best,
-            ess_per_visit=self.ess_schedule == "visit", cell_weights=False,
-            gaussian_kernel=self.action_kernel == "gaussian", silverman=self.bandwidth == "silverman",
+            **self._hyperparameter_fields(),
+            low=low[0],
+            high=high[0],
+            interpolate_children=False,
+            cell_weights=False,
+            gaussian_kernel=self.action_kernel == "gaussian",
+            silverman=self.bandwidth == "silverman",
             cube_kernel=self.action_kernel == "cube",
-        )  # fmt: skip
+        )
         self.functions = AgentFunctions(
             select=_smc_select, update=_smc_update_nd, greedy=self.functions.greedy, action_of=_smc_action_nd
         )
