@@ -299,13 +299,12 @@ def make_start_points(start_points=None) -> np.ndarray:
 # plain numbers (``_current``, ``_dynamics``, ``_reward``, ``_cell``), which the decision loop calls
 # with the parameters read once and the state in local variables, writing the state back once per
 # decision. The arithmetic is written once, in those kernels, so both ways give the same numbers.
-# The private kernels are ordinary compiled functions: LLVM inlines them into their caller when the
-# caller's module is optimised, so that a decision still runs with no calls. Numba's own inlining
-# (``inline="always"``, which copies and re-types a callee in numba's IR) gave the same speed and the
-# same numbers at a much higher compile cost (README, "Compilation").
+# The private kernels are compiled with ``inline="always"``: numba copies them into their caller, so
+# that a decision is one compiled function with no calls (a call that passes arrays and may raise
+# also costs two atomic reference-count operations per array).
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _current(x, f_c):
     """:func:`boat_current` with the force ``f_c`` as a number."""
     q = x / 100.0
@@ -356,7 +355,7 @@ def boat_reset(state, start_y, params):
     state[S_T] = 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _clip_direction(U):
     """``U`` clipped to ``[-90, 90]`` (NaN passes through)."""
     if U > U_MAX:
@@ -366,7 +365,7 @@ def _clip_direction(U):
     return U
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _dynamics(x, y, delta, big_omega, s, U, p, s_d, s_max, inertia, f_c):
     """:func:`boat_substep` on numbers: the new ``(x, y, delta, Omega, s)``; ``U`` already clipped."""
     omega = p * (U - delta)
@@ -426,7 +425,7 @@ def boat_substep(state, U, params):
     state[S_T] += 1.0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _reward(x, y, quay_y, h_s, h_v, success, failure, y_edges_fail):
     """:func:`boat_reward` with the parameters as numbers (``h_s``, ``h_v``: the half-widths)."""
     if x >= RIVER_SIZE:
@@ -474,13 +473,13 @@ def boat_reward(x, y, params):
     )  # fmt: skip
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _interval(v, n):
     """The interval of ``v`` among ``n`` equal intervals of ``[0, 200]`` (``interval_index``)."""
     return interval_index(v, 0.0, RIVER_SIZE, n)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _cell(x, y, n):
     """Flat cell of ``(x, y)`` in the ``n x n`` grid over ``[0, 200]^2``.
 
@@ -496,7 +495,7 @@ def _cell(x, y, n):
 _CELL_EDGE_BAND = 1e-9
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _safe_interior(i, n):
     """Open interval of coordinates that certainly fall in interval ``i`` of ``n`` (``_interval``).
 
@@ -528,7 +527,7 @@ def boat_cell(state, params):
     return _cell(state[S_X], state[S_Y], np.int64(params[P_N_CELLS]))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _decision(state, U, params, trace):
     """The decision loop shared by the two public versions; ``trace`` is None or an (m, 2) array.
 

@@ -206,16 +206,16 @@ def _quay_busy(quay, t, inter):
 
 # The four parts of a sub-step of :func:`multi_boat_decision_step`, in its order. Each reads and
 # writes the caller's arrays and allocates nothing; ``ended[k]`` (int64) marks the boats that end in
-# this sub-step, ``events``/``rewards`` say how and with what reward. They and the step are compiled
-# without numba's runtime (``_nrt=False``, where numba has the switch): with reference counting every
-# array handed to a part costs two atomic operations per sub-step, which made the split step half as
-# fast as the one-piece function it replaced. LLVM inlines them into the step (numba's own
-# ``inline="always"`` did the same at a higher compile cost). Without the runtime numba refuses to compile any allocation, so the step stays
+# this sub-step, ``events``/``rewards`` say how and with what reward. They are inlined into the step
+# (numba's ``inline="always"``), and the step is compiled without numba's runtime (``_nrt=False``,
+# where numba has the switch): with reference counting every array handed to a part costs two atomic
+# operations per sub-step, which made the split step half as fast as the one-piece function it
+# replaced. Without the runtime numba refuses to compile any allocation, so the step stays
 # allocation-free by construction (the compiled engine runs it without the runtime anyway).
 _NO_RUNTIME = {"_nrt": False} if hasattr(CPUTargetOptions, "_nrt") else {}
 
 
-@njit(cache=True, **_NO_RUNTIME)
+@njit(cache=True, inline="always")
 def _move_live_boats(states, live, U, params, t):
     """1. Every live boat makes one :func:`envs.boat_v0.boat_substep`; returns the clock (``t`` if none is live)."""
     for k in range(states.shape[0]):
@@ -225,7 +225,7 @@ def _move_live_boats(states, live, U, params, t):
     return t
 
 
-@njit(cache=True, **_NO_RUNTIME)
+@njit(cache=True, inline="always")
 def _record_positions(row, states, live):
     """Every boat's ``(x, y)`` into ``row`` (shape ``(n, 2)``), NaN for the boats not live."""
     for k in range(states.shape[0]):
@@ -237,7 +237,7 @@ def _record_positions(row, states, live):
             row[k, 1] = np.nan
 
 
-@njit(cache=True, **_NO_RUNTIME)
+@njit(cache=True, inline="always")
 def _single_boat_ends_and_quay(states, live, params, inter, quay, t, rewards, events, ended):
     """2. The single boat's ends (:func:`envs.boat_v0.boat_reward`), then the quay: who docks, who is turned away.
 
@@ -277,7 +277,7 @@ def _single_boat_ends_and_quay(states, live, params, inter, quay, t, rewards, ev
     return any_end
 
 
-@njit(cache=True, **_NO_RUNTIME)
+@njit(cache=True, inline="always")
 def _collisions(states, live, inter, rewards, events, ended):
     """3. Every two boats still sailing (or colliding) closer than ``collision_radius`` collide.
 
@@ -305,7 +305,7 @@ def _collisions(states, live, inter, rewards, events, ended):
     return any_end
 
 
-@njit(cache=True, **_NO_RUNTIME)
+@njit(cache=True, inline="always")
 def _time_limits(states, live, params, rewards, events, ended):
     """4. A boat still sailing whose ``t`` reached ``max_steps`` is truncated (``timeout_reward``).
 
