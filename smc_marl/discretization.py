@@ -43,7 +43,7 @@ def grid_index(obs, low, high, n_intervals):
     The upper bound belongs to the last interval, so ``obs_k = high_k`` (a boat at the right bank,
     ``x = 200``) lies in interval ``n_k - 1``.
     """
-    flat = 0
+    flat = np.int64(0)  # not the literal 0: a literal would make numba compile callers of the index twice
     for k in range(obs.shape[0]):
         n = n_intervals[k]
         flat = flat * n + interval_index(obs[k], low[k], high[k], n)

@@ -333,12 +333,13 @@ def _compiled_bandit(select, update, greedy, action, tables, hp, n_sel, uniforms
     empty = np.empty(0)
     n_steps = uniforms.shape[0] // n_sel
     out = np.empty(n_steps)
+    s, terminal = np.int64(0), np.bool_(True)  # typed as the engine's, not as literals (one compile each)
     for t in range(n_steps):
-        i = select(tables, hp, t, 0, uniforms[t * n_sel : (t + 1) * n_sel])
-        a = action(tables, hp, 0, i)
+        i = select(tables, hp, t, s, uniforms[t * n_sel : (t + 1) * n_sel])
+        a = action(tables, hp, s, i)
         out[t] = a
-        update(tables, hp, t, 0, i, -((a - a_star) ** 2), 0, i, True, empty)
-    return out, action(tables, hp, 0, greedy(tables, 0))
+        update(tables, hp, t, s, i, -((a - a_star) ** 2), s, i, terminal, empty)
+    return out, action(tables, hp, s, greedy(tables, s))
 
 
 @pytest.mark.parametrize("cls", AGENTS)

@@ -271,13 +271,14 @@ def test_uniforms_per_call_are_fixed():
 @njit
 def _compiled_toy(select, update, locate_, refine_, tables, hp, xs, u_sel, u_upd):
     """What the engine would run: locate in place of grid_index, refine after each update."""
+    n_trials, terminal = np.int64(0), np.bool_(True)  # typed as the engine's, not as literals
     for k in range(xs.shape[0]):
         x = xs[k]
         s = locate_(tables, x)
-        i = select(tables, hp, 0, s, u_sel[k])
+        i = select(tables, hp, n_trials, s, u_sel[k])
         a = tables.actions[s, i]
         t = 0.5 if x[0] >= 0.5 else -0.5
-        update(tables, hp, 0, s, i, -((a - t) ** 2), s, i, True, u_upd[k])
+        update(tables, hp, n_trials, s, i, -((a - t) ** 2), s, i, terminal, u_upd[k])
         refine_(tables, hp, s, x)
 
 

@@ -278,7 +278,7 @@ def refine(tables, hp, s, obs):
     tables.leaf_updates[s] += 1.0
     if tables.leaf_updates[s] < hp.split_visits:
         return 0
-    best = -1
+    best = np.int64(-1)  # not a literal, which would make numba compile split_leaf for it too
     best_t = hp.split_threshold
     for k in range(d):
         if 0.5 * (tables.leaf_high[s, k] - tables.leaf_low[s, k]) < tables.min_widths[k]:
