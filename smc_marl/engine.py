@@ -600,6 +600,13 @@ def _drive(kind, ordered, env, state, n_reset_uniforms, episodes, seed, env_rng,
         chunk = 1 if callback is not None else (1000 if progress else max(episodes, 1))
     elif isinstance(chunk, bool) or not isinstance(chunk, (int, np.integer)) or chunk < 1:
         raise ValueError(f"chunk must be an integer >= 1, got {chunk!r}")
+    for a in ordered:
+        if getattr(a, "vector_path", False):
+            raise ValueError(
+                f"the engine runs SMCLearner's 1-D path only; this {type(a).__name__} is on its d-dimensional path "
+                f"(vector_path=True, action_kernel={getattr(a, 'action_kernel', None)!r}: actions of shape (N, d)); "
+                f"run it with smc_marl.train, or use action_kernel='box' for 1-D actions"
+            )
     if env_rng is None:
         env_rng = make_env_rng(seed)
     n = len(ordered)
@@ -637,12 +644,18 @@ def _drive(kind, ordered, env, state, n_reset_uniforms, episodes, seed, env_rng,
     done = 0
     while done < episodes:
         m = min(chunk, episodes - done)
+        out = returns[:, done:done + m]
+        # several agents' columns are not C-contiguous: a C-contiguous buffer keeps one layout, so
+        # that a chunked run uses the loop compiled for a whole one instead of another specialisation
+        chunk_returns = out if out.flags.c_contiguous else np.zeros((n, m))
         args = (
             tables, hp, counters, rngs, u_sel, u_upd, obs_low, obs_high, n_intervals,
             env.params, env.aux, state, u_reset, u_step, obs, obs_t, actions, live, rewards, terminated, truncated,
-            s, i, m, env_rng, bool(learn), returns[:, done:done + m], lengths[done:done + m],
+            s, i, m, env_rng, bool(learn), chunk_returns, lengths[done:done + m],
         )  # fmt: skip
         _call(_loop_for(functions, args, fast=fast, kind=kind), args, entries)
+        if chunk_returns is not out:
+            out[:] = chunk_returns
         done += m
         bar.update(m)
         if callback is not None:
