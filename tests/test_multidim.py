@@ -329,6 +329,19 @@ def test_engine_refuses_d_dims_naming_the_shape():
     assert not isinstance(s, EngineAgent) and isinstance(DiscreteSarsa(OBS, box(1), n_intervals=1), EngineAgent)
 
 
+@pytest.mark.parametrize("kw", [dict(action_kernel="gaussian"), dict(action_kernel="cube"), dict(_vector_path=True)])
+def test_engine_refuses_the_d_dim_path_with_one_dimension(kw):
+    """With d = 1 a kernel other than the box (or the forced vector path) is still the (N, d) path: refused by name."""
+    from envs.bandit_v0 import engine_env
+    from smc_marl import engine
+
+    a = SMCLearner(OBS, box(1), n_intervals=1, **kw)
+    assert a.vector_path
+    with pytest.raises(ValueError, match=r"1-D path only.*vector_path=True.*smc_marl.train"):
+        engine.run(a, engine_env(), 3, seed=0)
+    assert a.counters[0] == 0  # refused before anything ran
+
+
 def test_env_checks_actions():
     env = MultiDimBanditEnv(dims=2)
     env.reset(seed=0)
