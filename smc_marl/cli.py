@@ -12,6 +12,7 @@ import argparse
 import json
 import os
 import sys
+import time
 
 #: Budgets of ``smc-marl reproduce boat``: the default runs in about a minute on 2 cores.
 BUDGETS = {
@@ -101,7 +102,34 @@ def _parser():
     pl.add_argument("--quiet", action="store_true", help="print nothing")
 
     sub.add_parser("list", help="list the envs and agents", description="List the envs and agents.")
+
+    cp = sub.add_parser("compile", help="compile the agents on the envs ahead of use (numba's cache)",
+                        description="Compile every agent class on every env (or those given), on the engine and "
+                        "the PettingZoo path, into numba's cache over --jobs processes, so that later runs load "
+                        "the compiled code instead of waiting for it.")
+    cp.add_argument("--envs", type=_names, default=None, help=f"comma-separated envs (default: all: {','.join(ENGINE_ENVS)})")
+    cp.add_argument("--agents", type=_names, default=None, help=f"comma-separated agents (default: all: {','.join(AGENTS)})")
+    cp.add_argument("--jobs", type=_positive_int, default=None, help="worker processes (default: all cores)")
+    cp.add_argument("--quiet", action="store_true", help="print nothing")
     return p
+
+
+def _names(text):
+    names = [n.strip() for n in text.split(",") if n.strip()]
+    if not names:
+        raise argparse.ArgumentTypeError(f"expected comma-separated names, got {text!r}")
+    return names
+
+
+def _compile(args):
+    from .compile_ahead import compile_ahead
+
+    t = time.perf_counter()
+    done = compile_ahead(args.envs, args.agents, jobs=args.jobs, progress=not args.quiet)
+    if not args.quiet:
+        for env, agent, seconds in done:
+            print(f"{agent} on {env}: {seconds:.1f} s")
+        print(f"compiled {len(done)} pairs in {time.perf_counter() - t:.1f} s")
 
 
 def _reproduce_boat(args):
@@ -242,6 +270,8 @@ def main(argv=None):
             _plot(args)
         elif args.command == "list":
             _list(args)
+        elif args.command == "compile":
+            _compile(args)
     except (ValueError, TypeError) as exc:
         sys.stderr.write(f"smc-marl: error: {exc}\n")
         return 2

@@ -16,7 +16,7 @@ def _run(*args, check=True):
     return p
 
 
-@pytest.mark.parametrize("args", [[], ["reproduce"], ["reproduce", "boat"], ["train"], ["plot"], ["list"]])
+@pytest.mark.parametrize("args", [[], ["reproduce"], ["reproduce", "boat"], ["train"], ["plot"], ["list"], ["compile"]])
 def test_help_everywhere(args):
     p = _run(*args, "--help")
     assert "usage: smc-marl" in p.stdout
@@ -60,6 +60,11 @@ def test_train_then_plot(tmp_path):
     assert (tmp_path / "figs" / "learning_curves.png").stat().st_size > 0
 
 
+def test_compile_one_pair():
+    out = _run("compile", "--envs", "boat_v0", "--agents", "DiscreteSarsa", "--jobs", "1").stdout
+    assert "DiscreteSarsa on boat_v0:" in out and "compiled 1 pairs" in out
+
+
 @pytest.mark.parametrize(
     "args, message",
     [
@@ -73,6 +78,10 @@ def test_train_then_plot(tmp_path):
         (["train", "--agent", "SMCLearner", "--param", "n_samples=1000000000000", "--out", "x"], "n_samples must be"),
         (["train", "--agent", "SMCLearner", "--episodes", "2", "--out", "/proc/no-such-place/x"], "smc-marl: error:"),
         (["train", "--agent", "SMCLearner", "--episodes", "2", "--out", "/etc/hostname"], "exists and is not a folder"),
+        (["compile", "--envs", "boat_v9"], "unknown env 'boat_v9'; the envs are"),
+        (["compile", "--agents", "SMCLearner,PPO"], "unknown agent 'PPO'; the agents are"),
+        (["compile", "--envs", ","], "expected comma-separated names"),
+        (["compile", "--jobs", "0"], "whole number >= 1"),
     ],
 )
 def test_bad_arguments_one_line_nonzero(args, message):
