@@ -2,7 +2,7 @@
 
 ``smc-marl reproduce boat`` (the README's main job), ``smc-marl train`` (a sweep into a results
 folder), ``smc-marl plot`` (a folder of ``train`` or of ``reproduce`` to PNG figures),
-``smc-marl list``. Every subcommand has ``--help``; bad arguments print one line
+``smc-marl list``, ``smc-marl compile`` (numba's compiling done ahead, :mod:`smc_marl.compile_ahead`). Every subcommand has ``--help``; bad arguments print one line
 ``smc-marl: error: ...`` and exit with status 2.
 """
 

@@ -19,7 +19,7 @@ import os
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 
-__all__ = ["compile_ahead", "compile_pair", "pairs"]
+__all__ = ["compile_ahead", "compile_pair", "make_agents", "pairs"]
 
 
 def pairs(envs=None, agents=None):
@@ -42,19 +42,34 @@ def pairs(envs=None, agents=None):
     return [(e, a) for e in envs for a in agents]
 
 
-def compile_pair(env, agent):
-    """Build ``agent`` (a class name) for ``env`` (an env name) and run one episode on each path; returns the seconds taken."""
-    from . import agents as _agents
-    from .engine import run
-    from .experiments import ENGINE_ENVS
-    from .training import train
+def make_agents(env, agent, n=1):
+    """``(engine_env, parallel_env, agent_name, [agent, ...])``: ``n`` agents of class ``agent`` built for ``env``.
 
-    t = time.perf_counter()
+    The agents have their class's defaults, except the tile coding's resolution, set to 80 cells
+    of the env's action range (the boat's 2.25 degrees; the default does not divide every range).
+    The compiled code depends on the types of the agents' records only, not on these values.
+    """
+    from . import agents as _agents
+    from .experiments import ENGINE_ENVS
+
     engine_env, pz_env, name = ENGINE_ENVS[env]()
     cls = getattr(_agents, agent)
     obs_space, act_space = pz_env.observation_space(name), pz_env.action_space(name)
-    run(cls(obs_space, act_space, seed=0), engine_env, 1, seed=0)
-    train(pz_env, {name: cls(obs_space, act_space, seed=0)}, 1, seed=0)
+    kwargs = {}
+    if agent == "TileCodingSarsa":
+        kwargs["resolution"] = float(act_space.high[0] - act_space.low[0]) / 80
+    return engine_env, pz_env, name, [cls(obs_space, act_space, seed=k, **kwargs) for k in range(n)]
+
+
+def compile_pair(env, agent):
+    """Build ``agent`` (a class name) for ``env`` (an env name) and run one episode on each path; returns the seconds taken."""
+    from .engine import run
+    from .training import train
+
+    t = time.perf_counter()
+    engine_env, pz_env, name, (a, b) = make_agents(env, agent, 2)
+    run(a, engine_env, 1, seed=0)
+    train(pz_env, {name: b}, 1, seed=0)
     return time.perf_counter() - t
 
 

@@ -60,6 +60,15 @@ def test_train_then_plot(tmp_path):
     assert (tmp_path / "figs" / "learning_curves.png").stat().st_size > 0
 
 
+def test_compile_builds_every_pair():
+    """Every (env, agent) pair of ``smc-marl compile`` builds (the tile coding's resolution fits every env)."""
+    from smc_marl.compile_ahead import make_agents, pairs
+
+    for env, agent in pairs():
+        _, _, _, agents = make_agents(env, agent, 2)
+        assert [type(a).__name__ for a in agents] == [agent, agent]
+
+
 def test_compile_one_pair():
     out = _run("compile", "--envs", "boat_v0", "--agents", "DiscreteSarsa", "--jobs", "1").stdout
     assert "DiscreteSarsa on boat_v0:" in out and "compiled 1 pairs" in out
