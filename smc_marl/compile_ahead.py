@@ -9,8 +9,8 @@ it builds the agent and runs one episode on the engine and one on the PettingZoo
 (:func:`smc_marl.train`), so that both paths' compiled code lands in the cache. Nothing is
 learned or kept; the runs' results are thrown away.
 
-``smc-marl compile`` is the command line; the test suite starts it in a background process
-(``tests/conftest.py``), so that the second core compiles while the first runs tests.
+``smc-marl compile`` is the command line (for instance after ``pip install``, or in a container's
+build, so that later processes start warm).
 """
 
 from __future__ import annotations
