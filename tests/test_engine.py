@@ -98,6 +98,25 @@ def test_engine_falls_back_for_functions_that_allocate():
     _same_agents(a1, a2)
 
 
+def test_engine_falls_back_for_functions_that_allocate_in_numbas_own_code():
+    # np.argsort allocates inside numba's own compiled sort: the fast build fails there, and the
+    # shared build must still compile (numba remembers a failed compilation by its argument types)
+    @njit
+    def observe_with_sort(state, obs):
+        order = np.argsort(state[:2])
+        obs[0] = state[boat_v0.S_X] + 0.0 * order[0]
+        obs[1] = state[boat_v0.S_Y]
+
+    allocating = dataclasses.replace(boat_v0.engine_env(), observe=observe_with_sort)
+    _, a1 = _make(DiscreteSarsa, dict(n_actions=5), seed=2)
+    _, a2 = _make(DiscreteSarsa, dict(n_actions=5), seed=2)
+    r1, _ = run(a1, boat_v0.engine_env(), 30, seed=3)
+    with pytest.warns(RuntimeWarning, match="slower build"):
+        r2, _ = run(a2, allocating, 30, seed=3)
+    np.testing.assert_array_equal(r1, r2)
+    _same_agents(a1, a2)
+
+
 def test_engine_fast_build_for_functions_without_a_source_file():
     # as typed at an interactive prompt: numba cannot cache the copy on disk, the engine still runs
     namespace = {"njit": njit}
