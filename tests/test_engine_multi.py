@@ -105,6 +105,23 @@ def test_callback_after_every_episode_as_train():
     assert seen1 == seen2 and [e for e, _ in seen1] == list(range(5))
 
 
+def test_a_chunked_run_uses_the_loop_of_a_whole_run():
+    """Several agents' returns are strided columns; each chunk goes through a C-contiguous buffer,
+    so a run with a callback uses the loop compiled for a whole run, not a second specialisation."""
+    from smc_marl import engine
+
+    pe, ee = multi_boat_v0.parallel_env(n_boats=2), multi_boat_v0.engine_env(n_boats=2)
+    a, b = _agents(SMCLearner, pe, 3), _agents(SMCLearner, pe, 3)
+    whole = run_multi(a, ee, 4, seed=1)
+    functions = tuple(a["boat_0"].functions) + (ee.reset, ee.step, ee.observe)
+    loop = engine._LOOPS[("multi_grid", functions, True)]
+    compiled = set(loop.overloads)
+    chunked = run_multi(b, ee, 4, seed=1, callback=lambda ep, ag: None)
+    assert set(loop.overloads) == compiled  # no new specialisation
+    for n in pe.possible_agents:
+        np.testing.assert_array_equal(whole.returns[n], chunked.returns[n])
+
+
 @pytest.mark.parametrize("game", continuous_games_v0.GAME_NAMES)
 def test_games_engine_equals_train_for_every_game(game):
     pe = continuous_games_v0.parallel_env(game, max_cycles=10)

@@ -1,0 +1,127 @@
+"""Where a cold run's compile time goes: every numba compilation of a command, in every process.
+
+Runs a command (by default the whole test suite) with an empty numba cache (``NUMBA_CACHE_DIR`` a
+new temporary folder) and a listener on numba's ``numba:compile`` event installed in every Python
+process it starts (through a ``sitecustomize`` module put first on ``PYTHONPATH``), then prints
+the compile seconds by kind (engine loops, the fast copies, the library's and the envs' shared
+builds, the rest), the functions that took longest, the compilations for literal argument types
+(a second specialisation of a function a caller could have typed once) and the engine loops
+compiled more than once in one process. Seconds are exclusive (a callee's compile is not counted
+again in its caller) and wall-clock, so a busy machine inflates them all alike.
+
+    python benchmarks/profile_compile.py                 # the suite: 12-20 minutes
+    python benchmarks/profile_compile.py -- smc-marl reproduce boat --seeds 2 --trials 100 --out /tmp/b
+
+The README's "Compilation" quotes a run of the suite made this way (2026-12-17).
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import glob
+import json
+import os
+import subprocess
+import sys
+import tempfile
+
+SITECUSTOMIZE = '''
+import os
+if os.environ.get("SMC_MARL_COMPILE_PROFILE"):
+    import json, time
+    from numba.core import event
+
+    _stack = []
+
+    class _Listener(event.Listener):
+        def on_start(self, ev):
+            d = ev.data["dispatcher"]
+            _stack.append([d.py_func.__module__, d.py_func.__qualname__, [str(a) for a in ev.data["args"]],
+                           time.perf_counter(), 0.0])
+
+        def on_end(self, ev):
+            module, name, args, t0, inner = _stack.pop()
+            dt = time.perf_counter() - t0
+            if _stack:
+                _stack[-1][4] += dt
+            row = dict(module=module, name=name, args=args, seconds=dt - inner, pid=os.getpid(),
+                       test=os.environ.get("PYTEST_CURRENT_TEST"))
+            path = os.path.join(os.environ["SMC_MARL_COMPILE_PROFILE"], f"{os.getpid()}.jsonl")
+            with open(path, "a") as fh:
+                fh.write(json.dumps(row) + "\\n")
+
+    event.register("numba:compile", _Listener())
+'''
+
+
+def kind(row):
+    if row["name"] == "loop":
+        return "engine loops"
+    if "__fast" in row["name"]:
+        return "fast copies (engine)"
+    module = str(row["module"])
+    if module.startswith("smc_marl"):
+        return "smc_marl shared builds"
+    if module.startswith("envs"):
+        return "envs shared builds"
+    if module.startswith("test"):
+        return "tests' own functions"
+    return "numba and numpy internals"
+
+
+def report(rows, top=25):
+    total = sum(r["seconds"] for r in rows)
+    print(f"{len(rows)} compilations in {len({r['pid'] for r in rows})} processes, {total:.1f} s in all")
+    by_kind = collections.Counter()
+    for r in rows:
+        by_kind[kind(r)] += r["seconds"]
+    for k, v in by_kind.most_common():
+        print(f"  {v:7.1f} s  {k}")
+    by_name = collections.defaultdict(lambda: [0, 0.0])
+    for r in rows:
+        key = f"{r['module']}.{r['name']}" if r["name"] != "loop" else "engine loops (all)"
+        by_name[key][0] += 1
+        by_name[key][1] += r["seconds"]
+    print(f"\nthe {top} longest (compilations, seconds):")
+    for k, (n, v) in sorted(by_name.items(), key=lambda kv: -kv[1][1])[:top]:
+        print(f"  {v:7.1f} s  {n:4d}x  {k}")
+    literal = [r for r in rows if any("Literal" in a for a in r["args"])]
+    print(f"\ncompilations for literal argument types: {len(literal)}, {sum(r['seconds'] for r in literal):.1f} s")
+    for r in sorted(literal, key=lambda r: -r["seconds"])[:top]:
+        print(f"  {r['seconds']:6.2f} s  {r['module']}.{r['name']}  ({r['test'] or 'outside a test'})")
+    loops = collections.Counter((r["module"], r["pid"]) for r in rows if r["name"] == "loop" and r["module"])
+    again = [(m, n) for (m, _), n in loops.items() if n > 1]
+    print(f"\nengine loops compiled more than once in one process: {len(again)}")
+    for m, n in again:
+        print(f"  {n}x  {m}")
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--keep", default=None, help="folder for the raw records (default: a temporary one)")
+    p.add_argument("--top", type=int, default=25, help="rows per list (default 25)")
+    p.add_argument("command", nargs=argparse.REMAINDER, help="the command (after --; default: python -m pytest -q)")
+    args = p.parse_args(argv)
+    command = [c for c in args.command if c != "--"] or [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider"]
+    with tempfile.TemporaryDirectory() as tmp:
+        records = args.keep or os.path.join(tmp, "records")
+        os.makedirs(records, exist_ok=True)
+        site = os.path.join(tmp, "site")
+        os.makedirs(site)
+        with open(os.path.join(site, "sitecustomize.py"), "w") as fh:
+            fh.write(SITECUSTOMIZE)
+        cache = os.path.join(tmp, "numba_cache")
+        root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+        env = dict(os.environ, SMC_MARL_COMPILE_PROFILE=records, NUMBA_CACHE_DIR=cache)
+        env["PYTHONPATH"] = os.pathsep.join([site, root] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))
+        print(f"running {' '.join(command)} with an empty numba cache ({cache})", flush=True)
+        code = subprocess.call(command, env=env, cwd=root)
+        rows = [json.loads(line) for path in glob.glob(os.path.join(records, "*.jsonl")) for line in open(path)]
+        print()
+        report(rows, args.top)
+    return code
+
+
+if __name__ == "__main__":
+    sys.exit(main())
