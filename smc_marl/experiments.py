@@ -40,7 +40,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from ._io import TMP_PREFIX, atomic_write
+from ._io import TMP_PREFIX, atomic_write, writer_is_gone
 
 __all__ = ["Config", "ResultsStore", "run_config", "run_experiment", "seeds_for", "ENGINE_ENVS", "AGENTS"]
 
@@ -167,8 +167,8 @@ def run_config(config_json, seed, base_seed=0):
     return {"returns": returns, "lengths": lengths, "seconds": time.perf_counter() - t0}
 
 
-#: A temporary file older than this (seconds) is a killed writer's leftover; younger ones may belong
-#: to a sweep writing now and are never touched.
+#: A temporary file older than this (seconds) is a killed writer's leftover even when its writer
+#: cannot be checked (another host's); a younger one is removed only when its writer is known gone.
 STALE_TMP_SECONDS = 3600.0
 
 
@@ -202,10 +202,13 @@ class ResultsStore:
         os.makedirs(self.folder, exist_ok=True)
 
     def remove_stale_temporaries(self, older_than=STALE_TMP_SECONDS):
-        """Delete the ``.tmp-*`` files older than ``older_than`` seconds (a killed writer's); returns their count.
+        """Delete a killed writer's ``.tmp-*`` files; returns their count.
 
-        Opening a store deletes nothing: a reader (``smc-marl plot``) must never remove the file a
-        running sweep is about to rename into place. :func:`run_experiment` calls this.
+        A temporary file is a killed writer's when the process that wrote it is known to be gone
+        (:func:`smc_marl._io.writer_is_gone`: a process of this host that no longer runs) or when it
+        is older than ``older_than`` seconds (a writer on another host sharing the folder). Opening a
+        store deletes nothing: a reader (``smc-marl plot``) must never remove the file a running
+        sweep is about to rename into place. :func:`run_experiment` calls this.
         """
         now = time.time()
         n = 0
@@ -213,7 +216,7 @@ class ResultsStore:
             path = os.path.join(self.folder, name)
             if name.startswith(TMP_PREFIX):
                 try:
-                    if now - os.path.getmtime(path) > older_than:
+                    if writer_is_gone(name) or now - os.path.getmtime(path) > older_than:
                         os.unlink(path)
                         n += 1
                 except FileNotFoundError:  # renamed or removed meanwhile

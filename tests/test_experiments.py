@@ -10,6 +10,7 @@ import time
 import numpy as np
 import pytest
 
+from smc_marl import _io
 from smc_marl.experiments import Config, ResultsStore, run_experiment
 
 CONFIGS = [
@@ -96,6 +97,63 @@ def test_sigkill_midway_then_resume_equals_uninterrupted(tmp_path):
     subprocess.run([sys.executable, "-c", SWEEP.format(), str(clean)], check=True)
     assert not [n for n in os.listdir(killed) if n.startswith(".tmp-")]
     _assert_same_store(killed, clean)
+
+
+KILLED_MID_WRITE = """
+import os, sys, time
+from smc_marl import _io
+def stall(fd):
+    print("writing", flush=True)
+    time.sleep(60)
+os.fsync = stall
+_io.atomic_write(sys.argv[1], b"{}")
+"""
+
+
+def test_a_writer_killed_mid_write_leaves_a_temporary_the_next_sweep_removes(tmp_path):
+    # the kill of the test above lands mid-write now and then, leaving a young temporary file that
+    # the resume removes without waiting for it to grow old
+    proc = subprocess.Popen([sys.executable, "-c", KILLED_MID_WRITE, str(tmp_path / "x-seed0.json")],
+                            stdout=subprocess.PIPE, text=True)  # fmt: skip
+    try:
+        assert proc.stdout.readline() == "writing\n"
+        os.kill(proc.pid, signal.SIGKILL)
+    finally:
+        proc.wait()
+    left = os.listdir(tmp_path)
+    assert len(left) == 1 and left[0].startswith(".tmp-") and _io.writer_is_gone(left[0])
+    assert ResultsStore(tmp_path).remove_stale_temporaries() == 1
+    assert os.listdir(tmp_path) == []
+
+
+def test_a_killed_writers_temporaries_go_a_live_or_unknown_writers_stay(tmp_path):
+    store = ResultsStore(tmp_path)
+    dead = int(subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
+                              capture_output=True, text=True, check=True).stdout)  # fmt: skip
+    here, elsewhere = _io._host(), "0" * 8 if _io._host() != "0" * 8 else "1" * 8
+    names = {
+        "killed": f".tmp-{dead}.{here}-a1-x-seed0.json",
+        "live": f".tmp-{os.getpid()}.{here}-a2-x-seed1.json",
+        "another host": f".tmp-{dead}.{elsewhere}-a3-x-seed2.json",
+        "no tag": ".tmp-a4-x-seed3.json",
+        "old, live": f".tmp-{os.getpid()}.{here}-a5-x-seed4.json",
+    }
+    for name in names.values():
+        (tmp_path / name).write_bytes(b"part")
+    hour_ago = time.time() - 2 * 3600
+    os.utime(tmp_path / names["old, live"], (hour_ago, hour_ago))
+    assert store.remove_stale_temporaries() == 2
+    assert sorted(os.listdir(tmp_path)) == sorted([names["live"], names["another host"], names["no tag"]])
+
+
+def test_atomic_write_names_its_temporary_by_its_process(tmp_path, monkeypatch):
+    seen = []
+    fsync = os.fsync
+    monkeypatch.setattr(os, "fsync", lambda fd: (seen.extend(os.listdir(tmp_path)), fsync(fd)))
+    _io.atomic_write(str(tmp_path / "out.json"), b"{}")
+    assert len(seen) == 1 and seen[0].startswith(f".tmp-{os.getpid()}.{_io._host()}-") and seen[0].endswith("-out.json")
+    assert not _io.writer_is_gone(seen[0])
+    assert os.listdir(tmp_path) == ["out.json"]
 
 
 def test_bad_configs():
