@@ -8,6 +8,7 @@ from hypothesis import strategies as st
 from numba import njit
 
 from smc_marl import AdaptiveSMCLearner, SMCLearner
+# split_leaf is called with every argument (test_smc.py says why)
 from smc_marl.agents.adaptive_smc import locate, refine, slope_statistic, split_leaf, split_statistic
 
 OBS = spaces.Box(low=np.array([0.0, -2.0]), high=np.array([1.0, 2.0]), dtype=np.float64)
@@ -54,7 +55,7 @@ def test_split_copies_the_parent_and_halves_its_box():
     toy_episodes(a, 50)
     t = a.tables
     before = {name: getattr(t, name)[0].copy() for name in ("actions", "weights", "cum_weights", "values", "visits")}
-    r = split_leaf(t, 0, 1)
+    r = split_leaf(t, 0, 1, False, -1.0)
     assert r == 1 and a.n_cells == 2 and t.n_cells[1] == 3
     for name, row in before.items():
         np.testing.assert_array_equal(getattr(t, name)[0], row)
@@ -72,7 +73,7 @@ def test_reset_child_counts():
     toy_episodes(a, 50)
     t = a.tables
     assert t.visits[0].sum() > 0
-    split_leaf(t, 0, 0, True)
+    split_leaf(t, 0, 0, True, -1.0)
     assert np.all(t.visits[:2] == 0) and np.all(t.state_visits[:2] == 0)
 
 
@@ -103,7 +104,7 @@ def test_locate_finds_the_leaf_whose_box_holds_the_point(splits, points):
     a = agent(max_cells=32)
     t = a.tables
     for leaf, dim in splits:
-        split_leaf(t, leaf % a.n_cells, dim)
+        split_leaf(t, leaf % a.n_cells, dim, False, -1.0)
     lo, hi = a.leaf_boxes()
     # the leaves tile the box: their volumes add up to the box's
     np.testing.assert_allclose(np.prod(hi - lo, axis=1).sum(), np.prod(OBS.high - OBS.low))
@@ -322,7 +323,7 @@ def test_memory_counts_cells_in_use():
     a = agent(max_cells=64, smc=dict(n_samples=10))
     m = a.memory()
     assert m["cells"] == 1 and m["used_bytes"] < m["allocated_bytes"]
-    split_leaf(a.tables, 0, 0)
+    split_leaf(a.tables, 0, 0, False, -1.0)
     m2 = a.memory()
     assert m2["cells"] == 2 and m2["used_bytes"] > m["used_bytes"] and m2["allocated_bytes"] == m["allocated_bytes"]
     grid = SMCLearner(OBS, ACT, n_intervals=8, n_samples=10, seed=0)

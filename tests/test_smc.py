@@ -11,6 +11,10 @@ from hypothesis import strategies as st
 from smc_marl import DiscreteSarsa, SMCLearner
 from smc_marl.agents.smc import smc_resample_state
 
+#: ``smc_resample_state``'s optional arguments at their defaults (the paper's move), given at every
+#: call: numba compiles a function once for each set of omitted arguments.
+PAPER_MOVE = (0.0, False, 0.0, False, False, False)
+
 ONE_STATE = gym.spaces.Discrete(1)
 DEG = gym.spaces.Box(-90.0, 90.0, (1,))
 
@@ -57,7 +61,7 @@ def test_resample_state_by_hand_parent_kernel():
     q = np.array([1.0, 2.0, 3.0])
     w = np.array([0.1, 0.2, 0.7])
     parents = np.empty(3, dtype=np.int64)
-    smc_resample_state(a, q, w, np.zeros(3), 2.0, 0.5, np.array([0.5, 0.0, 0.75]), True, -90.0, 90.0, np.empty((5, 3)), parents)
+    smc_resample_state(a, q, w, np.zeros(3), 2.0, 0.5, np.array([0.5, 0.0, 0.75]), True, -90.0, 90.0, np.empty((5, 3)), parents, *PAPER_MOVE)
     assert parents.tolist() == [1, 2, 2]
     np.testing.assert_allclose(a, [-30 + 0.5 * 45, 15.0, 15 + 0.75 * 45])
     np.testing.assert_allclose(q, [2.0, 3.0, 3.0])  # children inherit their parent's value
@@ -71,7 +75,7 @@ def test_resample_state_by_hand_resampled_kernel():
     q = np.array([1.0, 2.0, 3.0])
     w = np.array([0.1, 0.2, 0.7])
     parents = np.empty(3, dtype=np.int64)
-    smc_resample_state(a, q, w, np.zeros(3), 2.0, 0.5, np.full(3, 0.5), False, -90.0, 90.0, np.empty((5, 3)), parents)
+    smc_resample_state(a, q, w, np.zeros(3), 2.0, 0.5, np.full(3, 0.5), False, -90.0, 90.0, np.empty((5, 3)), parents, *PAPER_MOVE)
     np.testing.assert_allclose(a, [-7.5, 22.5, 30.0])
     np.testing.assert_allclose(q, [2.0, 3.0, 3.0])
 
@@ -97,7 +101,7 @@ def test_moved_samples_stay_in_parent_kernel_and_bounds(n, seed, low, width):
     uniform_kernel_bounds(old, low, high, left, right)
     parents = np.empty(n, dtype=np.int64)
     qq = q.copy()
-    smc_resample_state(a, qq, w, np.zeros(n), 1.0, rng.random(), rng.random(n), True, low, high, np.empty((5, n)), parents)
+    smc_resample_state(a, qq, w, np.zeros(n), 1.0, rng.random(), rng.random(n), True, low, high, np.empty((5, n)), parents, *PAPER_MOVE)
     assert np.all(a >= low) and np.all(a <= high)
     assert np.all(np.diff(a) >= 0)
     # every child lies in the kernel of a parent whose value it carries

@@ -12,6 +12,7 @@ from hypothesis.extra.numpy import arrays
 
 from envs import boat_v0
 from smc_marl import SMCLearner, evaluate, train
+# smc_resample_state is called with every argument (test_smc.py says why)
 from smc_marl.agents.smc import PAPER, _smc_update, smc_resample_state
 from smc_marl.engine import run
 from smc_marl.kernels import (
@@ -182,7 +183,7 @@ def test_keep_best_keeps_the_best_sample_in_place():
     parents = np.empty(3, dtype=np.int64)
     smc_resample_state(
         a, q, w, visits, 2.0, 0.5, np.array([0.5, 0.0, 0.75]), True, -90.0, 90.0, np.empty((5, 3)), parents,
-        0.0, False, 0.0, False, True,
+        0.0, False, 0.0, False, True, False,
     )  # fmt: skip
     # parents (1, 2, 2): the first child of sample 2 (best value) stays at 30 with its count; the
     # other moves in K_3 = [15, 60] to 48.75; the child of sample 1 to -7.5
@@ -200,7 +201,7 @@ def test_minimum_width_moves_coincident_particles_apart_inside_the_bounds():
         parents = np.empty(3, dtype=np.int64)
         smc_resample_state(
             a, q, w, np.zeros(3), 1.0, 0.5, np.array([0.0, 0.5, 0.999]), True, -1.0, 1.0, np.empty((5, 3)), parents,
-            0.2,
+            0.2, False, 0.0, False, False, False,
         )  # fmt: skip
         assert np.all(a >= -1.0) and np.all(a <= 1.0)
         assert len(set(a.tolist())) == 3  # apart
@@ -230,7 +231,7 @@ def test_interpolated_child_values():
     parents = np.empty(3, dtype=np.int64)
     smc_resample_state(
         a, q, w, np.zeros(3), 2.0, 0.5, np.array([0.5, 0.0, 0.75]), True, -90.0, 90.0, np.empty((5, 3)), parents,
-        0.0, True,
+        0.0, True, 0.0, False, False, False,
     )  # fmt: skip
     # children at -7.5, 15, 48.75: values 1 + ..., 2 + 15/30, beyond the last sample 3
     np.testing.assert_allclose(a, [-7.5, 15.0, 48.75])
@@ -244,7 +245,7 @@ def test_uniform_weights_after_resampling():
     parents = np.empty(3, dtype=np.int64)
     smc_resample_state(
         a, q, w, np.zeros(3), 2.0, 0.5, np.full(3, 0.5), True, -90.0, 90.0, np.empty((5, 3)), parents,
-        0.0, False, 0.0, True,
+        0.0, False, 0.0, True, False, False,
     )  # fmt: skip
     np.testing.assert_array_equal(w, 1 / 3)
 
