@@ -242,10 +242,12 @@ def slope_statistic(stats):
     when their mean values agree. 0 when a half has fewer than three errors or a single action.
     ``stats`` as for :func:`split_statistic`.
     """
-    b0, se2_0 = _half_slope(stats, 0)  # scalars, no array: the engine compiles this without numba's runtime
+    # scalars, no array: the engine compiles this without numba's runtime; the halves' indices are
+    # not literals, which would make numba compile _half_slope once for each
+    b0, se2_0 = _half_slope(stats, np.int64(0))
     if math.isnan(b0):
         return 0.0
-    b1, se2_1 = _half_slope(stats, 1)
+    b1, se2_1 = _half_slope(stats, np.int64(1))
     if math.isnan(b1):
         return 0.0
     gap = abs(b0 - b1)
