@@ -14,7 +14,7 @@ import os
 import sys
 import time
 
-#: Budgets of ``smc-marl reproduce boat``: the default runs in about a minute on 2 cores.
+#: Budgets of ``smc-marl reproduce boat``: the default runs in under a minute on 2 cores.
 BUDGETS = {
     "default": dict(seeds=10, trials=20_000),
     "full": dict(seeds=20, trials=200_000),
@@ -63,7 +63,7 @@ def _parser():
         "figure2.png, table.md, returns.npz and meta.json into --out.",
     )
     boat.add_argument("--budget", choices=sorted(BUDGETS), default="default",
-                      help="default: 10 seeds x 20,000 trials (about a minute); full: 20 seeds x 200,000 trials")
+                      help="default: 10 seeds x 20,000 trials (under a minute); full: 20 seeds x 200,000 trials")
     boat.add_argument("--seeds", type=_positive_int, help="runs per configuration (overrides --budget)")
     boat.add_argument("--trials", type=_positive_int, help="trials per run (overrides --budget)")
     boat.add_argument("--variant", choices=["paper", "improved"], default="paper",
