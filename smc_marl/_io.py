@@ -27,10 +27,10 @@ def writer_is_gone(name) -> bool:
     True only when its tag names a process of this host that does not exist (a writer killed
     mid-write); False for a live or unknown writer: another host's (a shared folder), a name
     without a tag, a process id in use (possibly reused by another process: the file is then
-    kept, the safe side).
+    kept, the safe side), and every file on Windows, where the check is not made.
     """
     m = _TAG.match(name)
-    if m is None or m.group(2) != _host():
+    if m is None or m.group(2) != _host() or os.name == "nt":  # on Windows os.kill(pid, 0) would end the process
         return False
     try:
         os.kill(int(m.group(1)), 0)

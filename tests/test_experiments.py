@@ -9,6 +9,8 @@ import time
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from smc_marl import _io
 from smc_marl.experiments import Config, ResultsStore, run_experiment
@@ -144,6 +146,12 @@ def test_a_killed_writers_temporaries_go_a_live_or_unknown_writers_stay(tmp_path
     os.utime(tmp_path / names["old, live"], (hour_ago, hour_ago))
     assert store.remove_stale_temporaries() == 2
     assert sorted(os.listdir(tmp_path)) == sorted([names["live"], names["another host"], names["no tag"]])
+
+
+@given(st.text(), st.integers(-(2**70), 2**70))
+def test_writer_is_gone_answers_for_any_name(name, pid):
+    for n in (name, f".tmp-{pid}.{_io._host()}-{name}"):
+        assert _io.writer_is_gone(n) in (True, False)
 
 
 def test_atomic_write_names_its_temporary_by_its_process(tmp_path, monkeypatch):
