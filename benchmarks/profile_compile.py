@@ -5,14 +5,18 @@ new temporary folder) and a listener on numba's ``numba:compile`` event installe
 process it starts (through a ``sitecustomize`` module put first on ``PYTHONPATH``), then prints
 the compile seconds by kind (engine loops, the fast copies, the library's and the envs' shared
 builds, the rest), the functions that took longest, the compilations for literal argument types
-(a second specialisation of a function a caller could have typed once) and the engine loops
-compiled more than once in one process. Seconds are exclusive (a callee's compile is not counted
-again in its caller) and wall-clock, so a busy machine inflates them all alike.
+(a second specialisation of a function a caller could have typed once), the builds made again
+(the same function and argument types, in another process or a second time in one), the further
+specialisations (a function's builds for other argument types) and the engine loops compiled more
+than once in one process. Seconds are exclusive (a callee's compile is not counted again in its
+caller) and wall-clock, so a busy machine inflates them all alike.
 
-    python benchmarks/profile_compile.py                 # the suite: 12-20 minutes
+    python benchmarks/profile_compile.py                 # the suite in one process
+    python benchmarks/profile_compile.py --keep /tmp/p -- python -m pytest -q -n auto --dist loadfile -p no:cacheprovider
+    python benchmarks/profile_compile.py --report /tmp/p # the report of kept records again
     python benchmarks/profile_compile.py -- smc-marl reproduce boat --seeds 2 --trials 100 --out /tmp/b
 
-The README's "Compilation" quotes a run of the suite made this way (2026-12-17).
+The README's "Compilation" quotes runs of the suite made this way (2026-12-17, 2026-12-20).
 """
 
 from __future__ import annotations
@@ -70,6 +74,28 @@ def kind(row):
     return "numba and numpy internals"
 
 
+def repeats(rows):
+    """``(again, other)``: the compilations that repeat a build, and those of a further specialisation.
+
+    ``again``: every compilation of a (function, argument types) after its first, in any process;
+    ``other``: for every function, the first compilation of each set of argument types after the
+    first set. Functions without a module (an engine loop built in memory, one per set of
+    functions defined in a test) are distinct functions and counted in neither.
+    """
+    again, other, seen = [], [], {}
+    for r in rows:
+        if r["module"] is None:
+            continue
+        sigs = seen.setdefault((r["module"], r["name"]), set())
+        key = tuple(r["args"])
+        if key in sigs:
+            again.append(r)
+        elif sigs:
+            other.append(r)
+        sigs.add(key)
+    return again, other
+
+
 def report(rows, top=25):
     total = sum(r["seconds"] for r in rows)
     print(f"{len(rows)} compilations in {len({r['pid'] for r in rows})} processes, {total:.1f} s in all")
@@ -90,6 +116,18 @@ def report(rows, top=25):
     print(f"\ncompilations for literal argument types: {len(literal)}, {sum(r['seconds'] for r in literal):.1f} s")
     for r in sorted(literal, key=lambda r: -r["seconds"])[:top]:
         print(f"  {r['seconds']:6.2f} s  {r['module']}.{r['name']}  ({r['test'] or 'outside a test'})")
+    again_rows, other_rows = repeats(rows)
+    for title, chosen in (
+        ("the same build again (same function and argument types; in another process, or a second in one)", again_rows),
+        ("further specialisations (a function's builds for argument types after its first)", other_rows),
+    ):
+        print(f"\n{title}: {len(chosen)}, {sum(r['seconds'] for r in chosen):.1f} s")
+        per = collections.defaultdict(lambda: [0, 0.0])
+        for r in chosen:
+            per[f"{r['module']}.{r['name']}"][0] += 1
+            per[f"{r['module']}.{r['name']}"][1] += r["seconds"]
+        for k, (n, v) in sorted(per.items(), key=lambda kv: -kv[1][1])[:top]:
+            print(f"  {v:7.2f} s  {n:4d}x  {k}")
     loops = collections.Counter((r["module"], r["pid"]) for r in rows if r["name"] == "loop" and r["module"])
     again = [(m, n) for (m, _), n in loops.items() if n > 1]
     print(f"\nengine loops compiled more than once in one process: {len(again)}")
@@ -101,8 +139,16 @@ def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--keep", default=None, help="folder for the raw records (default: a temporary one)")
     p.add_argument("--top", type=int, default=25, help="rows per list (default 25)")
+    p.add_argument("--report", default=None, metavar="FOLDER",
+                   help="print the report of the records kept in FOLDER by an earlier --keep, and run nothing")
     p.add_argument("command", nargs=argparse.REMAINDER, help="the command (after --; default: python -m pytest -q)")
     args = p.parse_args(argv)
+    if args.report is not None:
+        paths = glob.glob(os.path.join(args.report, "*.jsonl"))
+        if not paths:
+            p.error(f"no records (*.jsonl) in {args.report!r}")
+        report([json.loads(line) for path in paths for line in open(path)], args.top)
+        return 0
     command = [c for c in args.command if c != "--"] or [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider"]
     with tempfile.TemporaryDirectory() as tmp:
         records = args.keep or os.path.join(tmp, "records")
