@@ -30,7 +30,7 @@ def writer_is_gone(name) -> bool:
     kept, the safe side), and every file on Windows, where the check is not made.
     """
     m = _TAG.match(name)
-    if m is None or m.group(2) != _host() or os.name == "nt":  # on Windows os.kill(pid, 0) would end the process
+    if m is None or m.group(2) != _host() or os.name == "nt":  # on Windows signal 0 is CTRL_C_EVENT: no probe
         return False
     try:
         os.kill(int(m.group(1)), 0)
@@ -51,11 +51,13 @@ def atomic_write(path, data: bytes):
     """Write ``data`` to ``path`` through a temporary file in the same folder, ``fsync`` and ``os.replace``.
 
     A reader sees the old file or the whole new one, never a part; a crash leaves at most a
-    ``.tmp-*`` file beside it, named by the writing process (:func:`writer_is_gone`). The file gets the permissions the umask gives a new file
-    (``0o666 & ~umask``), not ``mkstemp``'s private ``0o600``.
+    ``.tmp-*`` file beside it, named by the writing process (:func:`writer_is_gone`). The file gets
+    the permissions the umask gives a new file (``0o666 & ~umask``), not ``mkstemp``'s private
+    ``0o600``.
     """
     folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(dir=folder, prefix=f"{TMP_PREFIX}{os.getpid()}.{_host()}-", suffix="-" + os.path.basename(path))
+    tag = f"{TMP_PREFIX}{os.getpid()}.{_host()}-"
+    fd, tmp = tempfile.mkstemp(dir=folder, prefix=tag, suffix="-" + os.path.basename(path))
     try:
         os.fchmod(fd, 0o666 & ~_umask())
         with os.fdopen(fd, "wb") as f:
