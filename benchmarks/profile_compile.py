@@ -124,8 +124,9 @@ def report(rows, top=25):
         print(f"\n{title}: {len(chosen)}, {sum(r['seconds'] for r in chosen):.1f} s")
         per = collections.defaultdict(lambda: [0, 0.0])
         for r in chosen:
-            per[f"{r['module']}.{r['name']}"][0] += 1
-            per[f"{r['module']}.{r['name']}"][1] += r["seconds"]
+            entry = per[f"{r['module']}.{r['name']}"]
+            entry[0] += 1
+            entry[1] += r["seconds"]
         for k, (n, v) in sorted(per.items(), key=lambda kv: -kv[1][1])[:top]:
             print(f"  {v:7.2f} s  {n:4d}x  {k}")
     loops = collections.Counter((r["module"], r["pid"]) for r in rows if r["name"] == "loop" and r["module"])

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import os
 import re
@@ -14,9 +15,10 @@ __all__ = ["atomic_write", "TMP_PREFIX", "writer_is_gone"]
 #: writer's tag, ``<pid>.<host>-`` (``host`` 8 hex digits of a hash of the host's name), then
 #: ``mkstemp``'s random part and the target's name.
 TMP_PREFIX = ".tmp-"
-_TAG = re.compile(r"\.tmp-(\d+)\.([0-9a-f]{8})-")
+_TAG = re.compile(re.escape(TMP_PREFIX) + r"(\d+)\.([0-9a-f]{8})-")
 
 
+@functools.lru_cache(maxsize=1)
 def _host():
     return hashlib.sha256(socket.gethostname().encode()).hexdigest()[:8]
 
