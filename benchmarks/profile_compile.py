@@ -41,16 +41,21 @@ if os.environ.get("SMC_MARL_COMPILE_PROFILE"):
     class _Listener(event.Listener):
         def on_start(self, ev):
             d = ev.data["dispatcher"]
+            source = None
+            if d.py_func.__qualname__ == "loop" and str(d.py_func.__module__).startswith("smc_marl._engine_loops"):
+                import hashlib  # an engine loop's module is named by a digest: its text says what it compiles
+                with open(d.py_func.__code__.co_filename, "rb") as fh:
+                    source = hashlib.sha256(fh.read()).hexdigest()[:16]
             _stack.append([d.py_func.__module__, d.py_func.__qualname__, [str(a) for a in ev.data["args"]],
-                           time.perf_counter(), 0.0])
+                           time.perf_counter(), 0.0, source])
 
         def on_end(self, ev):
-            module, name, args, t0, inner = _stack.pop()
+            module, name, args, t0, inner, source = _stack.pop()
             dt = time.perf_counter() - t0
             if _stack:
                 _stack[-1][4] += dt
             row = dict(module=module, name=name, args=args, seconds=dt - inner, pid=os.getpid(),
-                       test=os.environ.get("PYTEST_CURRENT_TEST"))
+                       test=os.environ.get("PYTEST_CURRENT_TEST"), source=source)
             path = os.path.join(os.environ["SMC_MARL_COMPILE_PROFILE"], f"{os.getpid()}.jsonl")
             with open(path, "a") as fh:
                 fh.write(json.dumps(row) + "\\n")
@@ -80,13 +85,16 @@ def repeats(rows):
     ``again``: every compilation of a (function, argument types) after its first, in any process;
     ``other``: for every function, the first compilation of each set of argument types after the
     first set. Functions without a module (an engine loop built in memory, one per set of
-    functions defined in a test) are distinct functions and counted in neither.
+    functions defined in a test) are distinct functions and counted in neither. An engine loop
+    written to disk is known by its module's text, not its name, so that the same loop under two
+    names (two digests of the same sources) counts as a build made again.
     """
     again, other, seen = [], [], {}
     for r in rows:
         if r["module"] is None:
             continue
-        sigs = seen.setdefault((r["module"], r["name"]), set())
+        function = ("loop source", r["source"]) if r.get("source") else (r["module"], r["name"])
+        sigs = seen.setdefault(function, set())
         key = tuple(r["args"])
         if key in sigs:
             again.append(r)

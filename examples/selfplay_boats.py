@@ -39,7 +39,7 @@ from dataclasses import dataclass
 import numpy as np
 import tyro
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+sys.path.insert(0, os.path.abspath(os.path.join(os.path.dirname(__file__), "..")))
 
 from envs import multi_boat_v0  # noqa: E402
 from smc_marl import DiscreteSarsa, SMCLearner, train  # noqa: E402

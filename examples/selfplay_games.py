@@ -32,7 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 import tyro
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+sys.path.insert(0, os.path.abspath(os.path.join(os.path.dirname(__file__), "..")))
 
 from envs import continuous_games_v0  # noqa: E402
 from smc_marl import ContinuousQLearning, DiscreteSarsa, SMCLearner  # noqa: E402

@@ -371,19 +371,21 @@ def _loop_key(kind, references, fast):
 
     Numba's cache checks only the stamp of the cached function's own file, not of the functions it
     calls; the module's name therefore digests the source of this library, of the envs and of the
-    functions' own modules, and the versions of Python and numba.
+    functions' own modules, and the versions of Python and numba. Each file enters by its real path,
+    so that a process that imported the package through another spelling of its folder (a script
+    that put ``examples/..`` on ``sys.path``) finds the same loop.
     """
     import envs
 
     files = set()
     for package in (os.path.dirname(__file__), os.path.dirname(envs.__file__)):
-        for root, dirs, names in os.walk(package):
+        for root, dirs, names in os.walk(os.path.realpath(package)):
             dirs[:] = [d for d in dirs if d != "__pycache__"]
             files.update(os.path.join(root, n) for n in names if n.endswith(".py"))
     for module, _ in references:
         path = getattr(sys.modules[module], "__file__", None)
         if path:
-            files.add(path)
+            files.add(os.path.realpath(path))
     h = hashlib.sha256(repr((kind, references, fast, sys.version, numba.__version__)).encode())
     for path in sorted(files):
         h.update(path.encode() + _file_digest(path).encode())

@@ -77,3 +77,34 @@ def test_a_second_process_loads_the_loop_from_the_cache():
         out.append(json.loads(p.stdout.strip().splitlines()[-1]))
     assert out[1]["hits"] >= 1, out  # loaded, not compiled
     assert out[0]["sum"] == out[1]["sum"]
+
+
+_KEY_CHILD = textwrap.dedent(
+    """
+    import sys
+    sys.path.insert(0, sys.argv[1])
+    import envs
+    from smc_marl import engine
+    import smc_marl.agents.discrete_sarsa, envs.bandit_v0
+    refs = tuple(("smc_marl.agents.discrete_sarsa", n) for n in ("_sarsa_select", "_sarsa_update")) + (
+        ("envs.bandit_v0", "bandit_engine_step"),)
+    print(envs.__file__)
+    print(engine._loop_key("single_grid", refs, True))
+    """
+)
+
+
+def test_the_loop_key_does_not_depend_on_how_the_package_folder_is_spelled():
+    # A script that puts ``examples/..`` on sys.path imports the same files under other names; the
+    # loop it compiles must be the one a plain import finds (it was compiled again, once per spelling).
+    import os
+
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    out = []
+    for folder in (root, os.path.join(root, "examples", "..")):
+        p = subprocess.run([sys.executable, "-c", _KEY_CHILD, folder], capture_output=True, text=True, timeout=300)
+        assert p.returncode == 0, p.stderr
+        out.append(p.stdout.split())
+    assert out[0][0] == os.path.join(root, "envs", "__init__.py")
+    assert out[1][0] == os.path.join(root, "examples", "..", "envs", "__init__.py")  # the other spelling
+    assert out[0][1] == out[1][1]
