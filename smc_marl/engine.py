@@ -181,7 +181,8 @@ def _fast_copy(f, inline=None):
     the copy's flags (it passes ``_nrt`` and ``error_model`` down to callees that do not set them)
     and cache that build under the callee's usual name, where the shared path, which counts
     references, would later load it: a use after free (``malloc(): unaligned tcache chunk``).
-    ``inline`` overrides ``f``'s own ``inline`` option.
+    ``inline`` overrides ``f``'s own ``inline`` option. A copy cannot be called from Python: only
+    the loop, and the copies that call it, do.
     """
     key = (f, inline)
     copy = _FAST_COPIES.get(key)
@@ -204,6 +205,9 @@ def _fast_copy(f, inline=None):
         clone.__qualname__ = py.__qualname__ + suffix
         clone.__module__ = py.__module__
         clone.__doc__ = py.__doc__
+        # Only compiled code calls a copy, so numba builds neither of its wrappers for callers from
+        # Python or C (the same code; see "Compilation" in the README for the time it saves)
+        options.update(no_cpython_wrapper=True, no_cfunc_wrapper=True)
         try:  # cached on disk where numba can (a module-level function defined in a file)
             copy = njit(cache=py.__closure__ is None, **options, **_FAST_FLAGS)(clone)
         except RuntimeError:  # e.g. defined at an interactive prompt: no file to cache beside
