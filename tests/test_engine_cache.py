@@ -1,6 +1,7 @@
 """The engine's compiled loops: fast copies that call only fast copies, loops cached on disk."""
 
 import json
+import os
 import subprocess
 import sys
 import textwrap
@@ -97,8 +98,6 @@ _KEY_CHILD = textwrap.dedent(
 def test_the_loop_key_does_not_depend_on_how_the_package_folder_is_spelled():
     # A script that puts ``examples/..`` on sys.path imports the same files under other names; the
     # loop it compiles must be the one a plain import finds (it was compiled again, once per spelling).
-    import os
-
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     out = []
     for folder in (root, os.path.join(root, "examples", "..")):
