@@ -36,6 +36,7 @@ from numba import njit
 from envs.engine_protocol import EngineEnv, MultiEngineEnv  # the records envs offer themselves as
 from ._notice import CompileNotice
 from .discretization import grid_index
+from .protocols import argument_types
 
 __all__ = ["EngineEnv", "MultiEngineEnv", "check_engine_env", "run", "run_multi"]
 
@@ -448,6 +449,20 @@ def _build(kind, functions, fast):
     return namespace["loop"]
 
 
+def _agent_first(functions, args):
+    """Compile (or load) the fast copies of the agent's four functions before the loop that calls them.
+
+    Typing the loop meets the env's functions first (its reset and observation come before the
+    first selection), so two processes that start the same env with two agent classes at once
+    (the workers of a sweep) compiled the env's functions both at the same time. With the agent's
+    first, the process of the agent that compiles sooner compiles the env's functions and caches
+    them, and the other loads them from numba's cache. The argument types are those the loop
+    passes (:func:`smc_marl.protocols.argument_types`), so the loop finds these builds.
+    """
+    for f, sig in zip(functions[:4], argument_types(args[0][0], args[1][0])):
+        _fast_copy(f).compile(sig)
+
+
 def _loop_for(functions, args, fast=True, kind="single_grid"):
     """The compiled loop for these functions, built (and compiled on ``args``, or loaded from numba's cache) on first use.
 
@@ -466,6 +481,7 @@ def _loop_for(functions, args, fast=True, kind="single_grid"):
                 cached = not isinstance(getattr(loop, "_cache", None), (type(None), numba.core.caching.NullCache))
                 what = f"the engine's loop for {', '.join(f.__name__ for f in functions)}"
                 with CompileNotice(what, cached=cached):
+                    _agent_first(functions, args)
                     loop.compile(tuple(numba.typeof(a) for a in args))
             except (numba.core.errors.NumbaError, KeyError) as exc:
                 warnings.warn(

@@ -61,6 +61,7 @@ import numpy as np
 
 __all__ = [
     "AgentFunctions",
+    "argument_types",
     "EpisodeState",
     "EngineAgent",
     "SMCTables",
@@ -100,6 +101,33 @@ class AgentFunctions(NamedTuple):
     #: (for actions of shape ``(d,)``, ``d > 1``, a float64 array of shape ``(d,)``, a view of the
     #: tables: the Python path copies it; the compiled engine takes floats only).
     action_of: typing.Callable
+
+
+def argument_types(tables, hp) -> AgentFunctions:
+    """The numba argument types of each of the four functions for these records, in the order of
+    their signatures above (the types both paths call them with).
+
+    Parameters
+    ----------
+    tables, hp : NamedTuple
+        An agent's tables and hyperparameters records.
+
+    Returns
+    -------
+    AgentFunctions
+        A tuple of numba types per function.
+    """
+    import numba
+    from numba.core import types
+
+    t, h = numba.typeof(tables), numba.typeof(hp)
+    i64, f64, u = types.int64, types.float64, types.Array(types.float64, 1, "C")
+    return AgentFunctions(
+        select=(t, h, i64, i64, u),
+        update=(t, h, i64, i64, i64, f64, i64, i64, types.boolean, u),
+        greedy=(t, i64),
+        action_of=(t, h, i64, i64),
+    )
 
 
 class EpisodeState(NamedTuple):

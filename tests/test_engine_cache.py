@@ -107,3 +107,44 @@ def test_the_loop_key_does_not_depend_on_how_the_package_folder_is_spelled():
     assert out[0][0] == os.path.join(root, "envs", "__init__.py")
     assert out[1][0] == os.path.join(root, "examples", "..", "envs", "__init__.py")  # the other spelling
     assert out[0][1] == out[1][1]
+
+
+_AGENT_FIRST_CHILD = textwrap.dedent(
+    """
+    import json
+    from numba.core import event
+    from envs import bandit_v0
+    from smc_marl import SMCLearner, engine
+    from smc_marl.protocols import argument_types
+    started = []
+    class Listener(event.Listener):
+        def on_start(self, ev):
+            started.append(ev.data["dispatcher"].py_func.__name__)
+        def on_end(self, ev):
+            pass
+    event.register("numba:compile", Listener())
+    e = bandit_v0.parallel_env()
+    a = SMCLearner(e.observation_space("agent_0"), e.action_space("agent_0"), n_samples=5, seed=0)
+    engine.run(a, bandit_v0.engine_env(), 20, seed=1)
+    copies = [engine._fast_copy(f) for f in a.functions]
+    expected = [list(map(str, t)) for t in argument_types(a.tables, a.hyperparameters)]
+    print(json.dumps({"built": [[list(map(str, s)) for s in c.signatures] for c in copies], "expected": expected,
+                      "started": started}))
+    """
+)
+
+
+def test_the_agents_functions_are_compiled_first_for_the_types_the_loop_passes(tmp_path):
+    # engine._agent_first compiles the agent's fast copies before the loop (so that two workers
+    # do not compile the env's functions at once): with an empty cache, every one of them starts
+    # before the env's first; and with the loop's own argument types, or the loop would compile
+    # each of them a second time.
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "numba"))
+    p = subprocess.run([sys.executable, "-c", _AGENT_FIRST_CHILD], capture_output=True, text=True, timeout=600, env=env)
+    assert p.returncode == 0, p.stderr
+    out = json.loads(p.stdout.strip().splitlines()[-1])
+    assert out["built"] == [[sig] for sig in out["expected"]]
+    started = out["started"]
+    first_env = min(k for k, name in enumerate(started) if name.startswith("bandit_"))
+    for name in ("_smc_select__fast", "_smc_update__fast", "_smc_greedy_value__fast", "_smc_action__fast"):
+        assert started.index(name) < first_env, started

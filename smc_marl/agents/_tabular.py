@@ -28,7 +28,7 @@ import numpy as np
 
 from .._validation import action_bounds, action_box, check_real
 from ..discretization import StateDiscretizer
-from ..protocols import AgentFunctions, EpisodeState
+from ..protocols import AgentFunctions, EpisodeState, argument_types
 from ..schedules import decayed
 
 
@@ -320,19 +320,8 @@ def _entry_points(functions, tables, hp):
     :meth:`TabularAgent.learn` pass with these records (numba's ``Dispatcher.compile``, which
     loads or compiles the same specialisation a call would); a function that is not a numba
     dispatcher, or does not compile for these types, is kept as it is."""
-    import numba
-    from numba.core import types
-
-    t, h = numba.typeof(tables), numba.typeof(hp)
-    i64, f64, u = types.int64, types.float64, types.Array(types.float64, 1, "C")
-    signatures = AgentFunctions(
-        select=(t, h, i64, i64, u),
-        update=(t, h, i64, i64, i64, f64, i64, i64, types.boolean, u),
-        greedy=(t, i64),
-        action_of=(t, h, i64, i64),
-    )
     out = []
-    for f, sig in zip(functions, signatures):
+    for f, sig in zip(functions, argument_types(tables, hp)):
         try:
             out.append(f.compile(sig))
         except Exception:  # not a numba dispatcher, or typed differently: numba's own dispatch
