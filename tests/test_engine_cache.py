@@ -114,7 +114,7 @@ _AGENT_FIRST_CHILD = textwrap.dedent(
     import json
     from numba.core import event
     from envs import bandit_v0
-    from smc_marl import SMCLearner, engine
+    from smc_marl import DiscreteSarsa, engine
     from smc_marl.protocols import argument_types
     started = []
     class Listener(event.Listener):
@@ -124,7 +124,7 @@ _AGENT_FIRST_CHILD = textwrap.dedent(
             pass
     event.register("numba:compile", Listener())
     e = bandit_v0.parallel_env()
-    a = SMCLearner(e.observation_space("agent_0"), e.action_space("agent_0"), n_samples=5, seed=0)
+    a = DiscreteSarsa(e.observation_space("agent_0"), e.action_space("agent_0"), n_actions=5, seed=0)
     engine.run(a, bandit_v0.engine_env(), 20, seed=1)
     copies = [engine._fast_copy(f) for f in a.functions]
     expected = [list(map(str, t)) for t in argument_types(a.tables, a.hyperparameters)]
@@ -146,5 +146,5 @@ def test_the_agents_functions_are_compiled_first_for_the_types_the_loop_passes(t
     assert out["built"] == [[sig] for sig in out["expected"]]
     started = out["started"]
     first_env = min(k for k, name in enumerate(started) if name.startswith("bandit_"))
-    for name in ("_smc_select__fast", "_smc_update__fast", "_smc_greedy_value__fast", "_smc_action__fast"):
+    for name in ("_sarsa_select__fast", "_sarsa_update__fast", "_sarsa_greedy__fast", "_sarsa_action__fast"):
         assert started.index(name) < first_env, started
