@@ -31,6 +31,7 @@ import numpy as np
 from gymnasium.utils import seeding
 import numba
 import numba.core.caching
+import numba.core.event
 from numba import njit
 
 from envs.engine_protocol import EngineEnv, MultiEngineEnv  # the records envs offer themselves as
@@ -449,18 +450,29 @@ def _build(kind, functions, fast):
     return namespace["loop"]
 
 
-def _agent_first(functions, args):
-    """Compile (or load) the fast copies of the agent's four functions before the loop that calls them.
+class _AgentFirst(numba.core.event.Listener):
+    """When ``loop`` starts compiling, compile the fast copies of the agent's four functions first.
 
     Typing the loop meets the env's functions first (its reset and observation come before the
     first selection), so two processes that start the same env with two agent classes at once
     (the workers of a sweep) compiled the env's functions both at the same time. With the agent's
     first, the process of the agent that compiles sooner compiles the env's functions and caches
     them, and the other loads them from numba's cache. The argument types are those the loop
-    passes (:func:`smc_marl.protocols.argument_types`), so the loop finds these builds.
+    passes (:func:`smc_marl.protocols.argument_types`), so the loop finds these builds. A loop
+    loaded from the cache compiles nothing, and then nothing is done (the loaded loop holds its
+    callees' code).
     """
-    for f, sig in zip(functions[:4], argument_types(args[0][0], args[1][0])):
-        _fast_copy(f).compile(sig)
+
+    def __init__(self, loop, functions, args):
+        self.loop, self.functions, self.args = loop, functions, args
+
+    def on_start(self, event):
+        if event.data["dispatcher"] is self.loop:
+            for f, sig in zip(self.functions[:4], argument_types(self.args[0][0], self.args[1][0])):
+                _fast_copy(f).compile(sig)
+
+    def on_end(self, event):
+        pass
 
 
 def _loop_for(functions, args, fast=True, kind="single_grid"):
@@ -480,8 +492,8 @@ def _loop_for(functions, args, fast=True, kind="single_grid"):
                 loop = _build(kind, functions, fast)
                 cached = not isinstance(getattr(loop, "_cache", None), (type(None), numba.core.caching.NullCache))
                 what = f"the engine's loop for {', '.join(f.__name__ for f in functions)}"
-                with CompileNotice(what, cached=cached):
-                    _agent_first(functions, args)
+                first = _AgentFirst(loop, functions, args)
+                with CompileNotice(what, cached=cached), numba.core.event.install_listener("numba:compile", first):
                     loop.compile(tuple(numba.typeof(a) for a in args))
             except (numba.core.errors.NumbaError, KeyError) as exc:
                 warnings.warn(

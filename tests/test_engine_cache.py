@@ -135,7 +135,7 @@ _AGENT_FIRST_CHILD = textwrap.dedent(
 
 
 def test_the_agents_functions_are_compiled_first_for_the_types_the_loop_passes(tmp_path):
-    # engine._agent_first compiles the agent's fast copies before the loop (so that two workers
+    # engine._AgentFirst compiles the agent's fast copies before the loop (so that two workers
     # do not compile the env's functions at once): with an empty cache, every one of them starts
     # before the env's first; and with the loop's own argument types, or the loop would compile
     # each of them a second time.
